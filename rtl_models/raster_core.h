@@ -1,0 +1,80 @@
+// Rasterizer core: triangle setup on the 1/256 subpixel grid, integer edge
+// functions with the top-left fill rule, per-tile coverage masks and the
+// triangle's conservative [zmin, zmax] per tile.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "depth_format.h"
+#include "depth_plane.h"
+#include "render_state.h"
+#include "sample_pattern.h"
+#include "triangle.h"
+
+namespace stochz {
+
+constexpr int kMaxTileSamples = 4096;
+
+// A tile is tile_w x tile_h pixels x spp samples; samples within a tile are
+// ordered pixel row-major, then sample index (the depth.bin order inside a tile).
+struct TileGeometry {
+    int width = 0, height = 0;   // frame, pixels
+    int tile_w = 8, tile_h = 8;  // pixels
+    int spp = 4;
+    int tiles_x() const { return (width + tile_w - 1) / tile_w; }
+    int tiles_y() const { return (height + tile_h - 1) / tile_h; }
+    int tile_count() const { return tiles_x() * tiles_y(); }
+    int samples_per_tile() const { return tile_w * tile_h * spp; }
+    int tile_bytes() const { return samples_per_tile() * 4; }
+};
+
+enum class SetupResult { Ok, Degenerate, Culled, OutsideScreen, NotStatic };
+
+struct TriangleSetup {
+    int64_t a[3], b[3], c[3];     // E_k(X, Y) = a X + b Y + c >= 0 inside (fill rule folded into c)
+    int px0, py0, px1, py1;       // inclusive pixel bounding box, clipped to the screen
+    DepthPlane plane;
+    RenderState state;
+    bool front_facing;
+    uint32_t draw;
+};
+
+// Setup of a static triangle. Returns Ok with `out` filled, or why it produces
+// no samples.
+SetupResult setup_triangle(const ClipTriangle& tri, const TileGeometry& geo, DepthFormat fmt,
+                           TriangleSetup& out);
+
+struct SampleMask {
+    uint64_t w[kMaxTileSamples / 64];
+    void clear(int n) { for (int i = 0; i < (n + 63) / 64; ++i) w[i] = 0; }
+    bool test(int i) const { return (w[i >> 6] >> (i & 63)) & 1u; }
+    void set(int i) { w[i >> 6] |= uint64_t(1) << (i & 63); }
+};
+
+struct TileCoverage {
+    int tile_x = 0, tile_y = 0;
+    int covered = 0;                 // samples covered
+    bool full = false;               // every sample of the tile covered
+    SampleMask mask;
+    uint32_t zmin_key = 0, zmax_key = 0;  // exact bounds of the covered samples' order keys
+};
+
+// Coverage of one tile. Returns false if no sample is covered.
+bool rasterize_tile(const TriangleSetup& s, const SamplePattern& pat, const TileGeometry& geo,
+                    DepthFormat fmt, int tile_x, int tile_y, TileCoverage& out);
+
+// Sample position in pixels (float, exact) of sample i in pixel (px, py).
+inline float sample_x(const SamplePattern& pat, int px, int i) {
+    return float(px) + float(pat.sub_x(i)) * (1.0f / kSubpixelScale);
+}
+inline float sample_y(const SamplePattern& pat, int py, int i) {
+    return float(py) + float(pat.sub_y(i)) * (1.0f / kSubpixelScale);
+}
+
+// Stored word of the triangle's depth at sample i of pixel (px, py).
+inline uint32_t sample_depth_word(const DepthPlane& p, const SamplePattern& pat, DepthFormat fmt,
+                                  int px, int py, int i) {
+    return encode_depth(fmt, p.eval(sample_x(pat, px, i), sample_y(pat, py, i)));
+}
+
+}  // namespace stochz

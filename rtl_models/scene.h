@@ -1,0 +1,78 @@
+// Scene description handed to the geometry front end: meshes placed by their
+// world matrices, a camera, the frame size and per-draw render state.
+// Loaders (scene JSON, glTF 2.0, procedural generators) produce this; they
+// validate everything they read and throw InputError naming file and field.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "render_state.h"
+
+namespace stochz {
+
+// Object-space triangle list. Indices are validated: every index < positions.size().
+struct Mesh {
+    std::string name;
+    std::vector<glm::dvec3> positions;
+    std::vector<uint32_t> indices;  // 3 per triangle
+    size_t triangle_count() const { return indices.size() / 3; }
+};
+
+// A camera in the Direct3D clip convention of CONTRACT.md: visible when
+// 0 <= z <= w, d = z/w. proj is built by make_perspective_d3d below.
+struct Camera {
+    glm::dmat4 view{1.0};
+    glm::dmat4 proj{1.0};
+    double znear = 0.1;
+    double zfar = 0.0;  // 0 = infinite far plane
+    double yfov_rad = 0.8;
+};
+
+// One draw call: a mesh instance with its world matrix and render state.
+struct Draw {
+    std::shared_ptr<const Mesh> mesh;
+    glm::dmat4 model{1.0};
+    RenderState state;
+    std::string name;
+};
+
+struct Scene {
+    std::string name;
+    std::string source;  // file it came from ("<embedded>" for the default)
+    int width = 640;
+    int height = 360;
+    Camera camera;
+    std::vector<Draw> draws;  // API order
+
+    size_t triangle_count() const {
+        size_t n = 0;
+        for (const auto& d : draws) n += d.mesh->triangle_count();
+        return n;
+    }
+};
+
+// Perspective projection mapping view-space depth to D3D clip z in [0, w]
+// (right-handed view space looking down -z, as glTF). zfar == 0: infinite.
+glm::dmat4 make_perspective_d3d(double yfov_rad, double aspect, double znear, double zfar);
+
+// View matrix from eye/target/up (right-handed, camera looks down -z).
+glm::dmat4 make_look_at(const glm::dvec3& eye, const glm::dvec3& target, const glm::dvec3& up);
+
+// Load a scene JSON (.json) or a bare glTF 2.0 file (.gltf/.glb, default camera
+// framing the bounds unless the file has a camera). Throws InputError.
+Scene load_scene_file(const std::string& path);
+
+// Parse scene JSON text; base_dir resolves relative asset paths, file names the
+// source in error messages.
+Scene load_scene_json_text(const std::string& text, const std::string& base_dir,
+                           const std::string& file);
+
+// The small scene embedded in the binary (used when run has no --scene).
+Scene default_scene();
+const char* default_scene_json();
+
+}  // namespace stochz

@@ -1,0 +1,33 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Unit tests of the rtl_models cores: no SystemC in this binary.
+file(GLOB UNIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
+add_executable(stochz_unit_tests ${UNIT_SOURCES})
+target_link_libraries(stochz_unit_tests PRIVATE stochz_rtl GTest::gtest GTest::gtest_main)
+target_compile_definitions(stochz_unit_tests PRIVATE STOCHZ_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(stochz_unit_tests DISCOVERY_TIMEOUT 60)
+
+# Block testbenches and system tests: SystemC cannot elaborate twice in one
+# process, so the binary has its own sc_main running GoogleTest and ctest runs
+# every test in its own process (gtest_discover_tests). No gtest_main here:
+# libsystemc defines main.
+file(GLOB SC_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/blocks/*.cpp
+                                        ${CMAKE_CURRENT_SOURCE_DIR}/system/*.cpp)
+add_executable(stochz_sc_tests ${SC_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/sc_gtest_main.cpp)
+target_link_libraries(stochz_sc_tests PRIVATE stochz_tlm GTest::gtest)
+target_compile_definitions(stochz_sc_tests PRIVATE STOCHZ_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                           STOCHZ_BINARY="$<TARGET_FILE:stochz>")
+add_dependencies(stochz_sc_tests stochz)
+gtest_discover_tests(stochz_sc_tests DISCOVERY_TIMEOUT 120
+                     PROPERTIES ENVIRONMENT "SC_COPYRIGHT_MESSAGE=DISABLE")
+
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+  if(BENCH_SOURCES)
+    add_executable(stochz_bench ${BENCH_SOURCES})
+    target_link_libraries(stochz_bench PRIVATE stochz_rtl benchmark::benchmark benchmark::benchmark_main)
+    target_compile_definitions(stochz_bench PRIVATE STOCHZ_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  endif()
+endif()

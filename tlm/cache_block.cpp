@@ -1,0 +1,105 @@
+#include "tlm/cache_block.h"
+
+#include <cstring>
+
+#include "rtl_models/codec.h"
+
+namespace stochz {
+
+using namespace sc_core;
+
+CacheBlock::CacheBlock(sc_module_name name, const CacheConfig& cfg, double clock_mhz, bool timed)
+    : sc_module(name), target("target"), to_memory("to_memory"),
+      model_(uint64_t(cfg.size_kb) * 1024, kLineBytes, cfg.ways),
+      hit_time_(cycles(cfg.hit_cycles, clock_mhz)), port_slot_(cycles(1, clock_mhz)), timed_(timed) {
+    target.register_b_transport(this, &CacheBlock::b_transport);
+    target.register_transport_dbg(this, &CacheBlock::transport_dbg);
+}
+
+sc_time CacheBlock::memory_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at) {
+    mem_gp_.set_command(cmd);
+    mem_gp_.set_address(addr);
+    mem_gp_.set_data_ptr(data);
+    mem_gp_.set_data_length(kLineBytes);
+    mem_gp_.set_streaming_width(kLineBytes);
+    mem_gp_.set_byte_enable_ptr(nullptr);
+    mem_gp_.set_dmi_allowed(false);
+    mem_gp_.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+    sc_time now = sc_time_stamp();
+    sc_time d = timed_ ? at - now : SC_ZERO_TIME;
+    to_memory->b_transport(mem_gp_, d);
+    if (mem_gp_.is_response_error())
+        SC_REPORT_FATAL(name(), ("memory error: " + mem_gp_.get_response_string()).c_str());
+    return now + d;
+}
+
+void CacheBlock::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
+    const uint64_t addr = gp.get_address();
+    if (gp.get_data_length() != kLineBytes || addr % kLineBytes || gp.get_byte_enable_ptr()) {
+        gp.set_response_status(tlm::TLM_BURST_ERROR_RESPONSE);
+        return;
+    }
+    const sc_time now = sc_time_stamp();
+    sc_time t = now + delay;
+    if (timed_) t = port_.book(t, port_slot_, now);
+    CacheModel::Slot slot;
+    if (model_.lookup(addr, slot)) {
+        ++hits_;
+    } else {
+        ++misses_;
+        CacheModel::Victim v;
+        slot = model_.victim_slot(addr, v);
+        sc_time wb_done = t;
+        if (v.valid) {
+            ++evictions_;
+            if (v.dirty) {
+                ++writebacks_;
+                // Posted write-back; the fill waits only for the bus slot ordering.
+                wb_done = memory_access(tlm::TLM_WRITE_COMMAND, v.addr, model_.data(slot), t);
+            }
+        }
+        if (gp.is_read()) t = memory_access(tlm::TLM_READ_COMMAND, addr, model_.data(slot), t);
+        (void)wb_done;
+        model_.fill(slot, addr, false);
+    }
+    if (gp.is_read()) {
+        std::memcpy(gp.get_data_ptr(), model_.data(slot), kLineBytes);
+    } else {
+        std::memcpy(model_.data(slot), gp.get_data_ptr(), kLineBytes);
+        model_.mark_dirty(slot);
+    }
+    gp.set_response_status(tlm::TLM_OK_RESPONSE);
+    delay = timed_ ? t + hit_time_ - now : SC_ZERO_TIME;
+}
+
+unsigned int CacheBlock::transport_dbg(tlm::tlm_generic_payload& gp) {
+    // Debug reads see the cached copy when there is one.
+    CacheModel::Slot slot;
+    uint64_t a = gp.get_address();
+    if (gp.is_read() && gp.get_data_length() == kLineBytes && !(a % kLineBytes) && model_.lookup(a, slot)) {
+        std::memcpy(gp.get_data_ptr(), model_.data(slot), kLineBytes);
+        return kLineBytes;
+    }
+    return to_memory->transport_dbg(gp);
+}
+
+sc_time CacheBlock::flush(const sc_time& at) {
+    sc_time last = at;
+    sc_time t = at;
+    model_.for_each_dirty([&](uint64_t addr, uint8_t* data) {
+        ++writebacks_;
+        sc_time done = memory_access(tlm::TLM_WRITE_COMMAND, addr, data, t);
+        if (timed_) t += port_slot_;
+        last = max_t(last, done);
+    });
+    return last;
+}
+
+void CacheBlock::report(nlohmann::json& st, const std::string& p) const {
+    st[p + ".hits"] = hits_;
+    st[p + ".misses"] = misses_;
+    st[p + ".evictions"] = evictions_;
+    st[p + ".writebacks"] = writebacks_;
+}
+
+}  // namespace stochz

@@ -1,0 +1,156 @@
+#include "tlm/cli.h"
+
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include <systemc>
+
+#include "rtl_models/errors.h"
+#include "rtl_models/scene.h"
+#include "tlm/config.h"
+#include "tlm/outputs.h"
+#include "tlm/system.h"
+
+namespace stochz {
+
+namespace {
+
+const char* kUsage =
+    "usage:\n"
+    "  stochz run   [--scene FILE] [--config FILE] [--preset NAME] [--set key.path=value ...]\n"
+    "               [--out DIR] [--trace vcd|perfetto] [--images] [--dump triangles,samples] [--quiet]\n"
+    "  stochz presets\n"
+    "  stochz validate --scene FILE [--config FILE] [--preset NAME] [--set key.path=value ...]\n"
+    "  stochz --version\n";
+
+struct Args {
+    std::string cmd, scene, config, preset, out = "out", trace;
+    std::vector<std::string> sets;
+    bool images = false, quiet = false, dump_triangles = false, dump_samples = false;
+};
+
+Args parse_args(int argc, char** argv) {
+    Args a;
+    if (argc < 2) throw input_error("command line", "", "missing command (see stochz --help)");
+    a.cmd = argv[1];
+    for (int i = 2; i < argc; ++i) {
+        std::string k = argv[i];
+        auto value = [&]() -> std::string {
+            if (i + 1 >= argc) throw input_error("command line", k, "expects a value");
+            return argv[++i];
+        };
+        if (k == "--scene") a.scene = value();
+        else if (k == "--config") a.config = value();
+        else if (k == "--preset") a.preset = value();
+        else if (k == "--set") a.sets.push_back(value());
+        else if (k == "--out") a.out = value();
+        else if (k == "--trace") a.trace = value();
+        else if (k == "--images") a.images = true;
+        else if (k == "--quiet") a.quiet = true;
+        else if (k == "--dump") {
+            std::string v = value();
+            size_t s = 0;
+            while (s <= v.size()) {
+                size_t c = v.find(',', s);
+                std::string item = v.substr(s, c == std::string::npos ? std::string::npos : c - s);
+                if (item == "triangles") a.dump_triangles = true;
+                else if (item == "samples") a.dump_samples = true;
+                else throw input_error("command line", "--dump", "unknown item \"" + item + "\" (expected triangles,samples)");
+                if (c == std::string::npos) break;
+                s = c + 1;
+            }
+        } else throw input_error("command line", k, "unknown option");
+    }
+    return a;
+}
+
+struct Inputs {
+    Scene scene;
+    Config cfg;
+    nlohmann::json resolved;
+};
+
+Inputs load_inputs(const Args& a) {
+    Inputs in;
+    in.resolved = default_config_json();
+    if (!a.preset.empty()) {
+        const Preset* p = find_preset(a.preset);
+        if (!p) throw input_error("--preset", a.preset, "unknown preset (see `stochz presets`)");
+        merge_config(in.resolved, p->patch, "preset " + p->name);
+    }
+    std::string cfg_file = "<defaults>";
+    if (!a.config.empty()) {
+        merge_config(in.resolved, read_json_file(a.config), a.config);
+        cfg_file = a.config;
+    }
+    for (const auto& s : a.sets) apply_set(in.resolved, s);
+    in.cfg = parse_config(in.resolved, a.sets.empty() ? cfg_file : cfg_file + " + --set");
+    if (!a.trace.empty()) {
+        if (a.trace != "vcd" && a.trace != "perfetto")
+            throw input_error("command line", "--trace", "unknown value \"" + a.trace + "\" (expected vcd | perfetto)");
+        throw input_error("command line", "--trace", "\"" + a.trace + "\" is not implemented yet");
+    }
+    in.scene = a.scene.empty() ? default_scene() : load_scene_file(a.scene);
+    in.scene = resolve_scene_size(in.scene, in.cfg);
+    return in;
+}
+
+int cmd_run(const Args& a) {
+    Inputs in = load_inputs(a);
+    RunOptions opt;
+    opt.keep_triangles = a.dump_triangles;
+    opt.progress = !a.quiet && ::isatty(2);
+    FrameResult r = run_frame(in.scene, in.cfg, in.resolved, opt);
+    OutputOptions o;
+    o.dir = a.out;
+    o.images = a.images;
+    o.dump_triangles = a.dump_triangles;
+    o.dump_samples = a.dump_samples;
+    write_outputs(o, in.scene, in.cfg, r);
+    if (!a.quiet) std::cout << human_summary(r) << "  outputs in " << a.out << "/\n";
+    return 0;
+}
+
+}  // namespace
+
+int cli_main(int argc, char** argv) {
+    sc_core::sc_report_handler::set_actions(sc_core::SC_FATAL, sc_core::SC_DISPLAY | sc_core::SC_THROW);
+    sc_core::sc_report_handler::set_actions(sc_core::SC_ERROR, sc_core::SC_DISPLAY | sc_core::SC_THROW);
+    try {
+        if (argc >= 2 && (std::string(argv[1]) == "--version" || std::string(argv[1]) == "version")) {
+            std::cout << "stochz " << STOCHZ_VERSION << " (SystemC " << sc_core::sc_release() << ")\n";
+            return 0;
+        }
+        if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
+            std::cout << kUsage;
+            return 0;
+        }
+        Args a = parse_args(argc, argv);
+        if (a.cmd == "presets") {
+            for (const auto& p : presets()) std::cout << p.name << "\t" << p.summary << "\n";
+            return 0;
+        }
+        if (a.cmd == "validate") {
+            if (a.scene.empty()) throw input_error("command line", "--scene", "validate needs --scene FILE");
+            Inputs in = load_inputs(a);
+            std::cout << "ok: " << in.scene.name << ", " << in.scene.triangle_count() << " triangles, "
+                      << in.scene.width << "x" << in.scene.height << ", " << in.cfg.scene.spp << " spp\n";
+            return 0;
+        }
+        if (a.cmd == "run") return cmd_run(a);
+        throw input_error("command line", a.cmd, "unknown command (see stochz --help)");
+    } catch (const InputError& e) {
+        std::string m = e.what();
+        for (auto& ch : m) if (ch == '\n' || ch == '\r') ch = ' ';
+        std::cerr << "stochz: " << m << "\n";
+        return 2;
+    } catch (const std::exception& e) {
+        std::cerr << "stochz: internal error: " << e.what() << "\n";
+        return 1;
+    }
+}
+
+}  // namespace stochz

@@ -1,0 +1,276 @@
+#include "config.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "rtl_models/codec.h"
+#include "rtl_models/errors.h"
+
+namespace stochz {
+
+using nlohmann::json;
+
+json default_config_json() {
+    Config c;
+    auto cache = [](const CacheConfig& k) {
+        return json{{"size_kb", k.size_kb}, {"ways", k.ways}, {"hit_cycles", k.hit_cycles}};
+    };
+    return json{
+        {"hiz", {{"algorithm", c.hiz.algorithm}, {"latency_cycles", c.hiz.latency_cycles}}},
+        {"codec",
+         {{"name", c.codec.name},
+          {"placement", c.codec.placement},
+          {"compress_cycles", c.codec.compress_cycles},
+          {"decompress_cycles", c.codec.decompress_cycles}}},
+        {"cache", {{"depth", cache(c.cache.depth)}, {"hiz", cache(c.cache.hiz)},
+                   {"tile_table", cache(c.cache.tile_table)}}},
+        {"memory",
+         {{"latency_ns", c.memory.latency_ns},
+          {"bytes_per_cycle", c.memory.bytes_per_cycle},
+          {"clock_mhz", c.memory.clock_mhz},
+          {"transaction_bytes", c.memory.transaction_bytes}}},
+        {"timing", {{"mode", c.timing.mode}, {"quantum_ns", c.timing.quantum_ns},
+                    {"clock_mhz", c.timing.clock_mhz}}},
+        {"raster",
+         {{"tile_width", c.raster.tile_width},
+          {"tile_height", c.raster.tile_height},
+          {"samples_per_cycle", c.raster.samples_per_cycle},
+          {"setup_cycles", c.raster.setup_cycles},
+          {"fifo_depth", c.raster.fifo_depth}}},
+        {"frontend", {{"cycles_per_triangle", c.frontend.cycles_per_triangle}}},
+        {"ztest",
+         {{"samples_per_cycle", c.ztest.samples_per_cycle},
+          {"fifo_depth", c.ztest.fifo_depth},
+          {"tiles_in_flight", c.ztest.tiles_in_flight}}},
+        {"depth", {{"format", format_name(c.depth.format)}}},
+        {"scene", {{"spp", c.scene.spp}, {"seed", c.scene.seed}, {"width", c.scene.width},
+                   {"height", c.scene.height}}},
+    };
+}
+
+static const char* type_word(const json& j) {
+    if (j.is_boolean()) return "a boolean";
+    if (j.is_number_integer() || j.is_number_unsigned()) return "an integer";
+    if (j.is_number()) return "a number";
+    if (j.is_string()) return "a string";
+    if (j.is_object()) return "an object";
+    if (j.is_array()) return "an array";
+    return "null";
+}
+
+static bool same_kind(const json& def, const json& v) {
+    if (def.is_object()) return v.is_object();
+    if (def.is_boolean()) return v.is_boolean();
+    if (def.is_string()) return v.is_string();
+    if (def.is_number_float()) return v.is_number();
+    if (def.is_number_integer() || def.is_number_unsigned()) {
+        if (v.is_number_integer() || v.is_number_unsigned()) return true;
+        // 16.0 is accepted for an integer field; 16.5 is not.
+        return v.is_number_float() && std::isfinite(v.get<double>()) &&
+               v.get<double>() == std::floor(v.get<double>());
+    }
+    return false;
+}
+
+void merge_config(json& base, const json& patch, const std::string& file, const std::string& path) {
+    if (!patch.is_object())
+        throw input_error(file, path.empty() ? "<root>" : path,
+                          std::string("expected an object, got ") + type_word(patch));
+    for (auto it = patch.begin(); it != patch.end(); ++it) {
+        std::string p = path.empty() ? it.key() : path + "." + it.key();
+        if (!base.contains(it.key())) throw input_error(file, p, "unknown configuration key");
+        json& dst = base[it.key()];
+        if (!same_kind(dst, it.value()))
+            throw input_error(file, p, std::string("expected ") + type_word(dst) + ", got " +
+                                           type_word(it.value()));
+        if (dst.is_object()) merge_config(dst, it.value(), file, p);
+        else if ((dst.is_number_integer() || dst.is_number_unsigned()) && it.value().is_number_float())
+            dst = int64_t(it.value().get<double>());
+        else dst = it.value();
+    }
+}
+
+void apply_set(json& cfg, const std::string& a) {
+    auto eq = a.find('=');
+    if (eq == std::string::npos || eq == 0)
+        throw input_error("--set", a, "expected key.path=value");
+    std::string key = a.substr(0, eq), val = a.substr(eq + 1);
+    json v;
+    try {
+        v = json::parse(val);
+    } catch (const json::exception&) {
+        v = val;  // bare words are strings: hiz.algorithm=zmask
+    }
+    // Build the nested patch {"a": {"b": v}} and merge it, so --set obeys the same rules as files.
+    json patch = v;
+    size_t end = key.size();
+    while (true) {
+        size_t dot = key.rfind('.', end - 1);
+        std::string part = key.substr(dot == std::string::npos ? 0 : dot + 1,
+                                      end - (dot == std::string::npos ? 0 : dot + 1));
+        if (part.empty()) throw input_error("--set", key, "empty path component");
+        patch = json{{part, patch}};
+        if (dot == std::string::npos) break;
+        end = dot;
+    }
+    // A leaf that is an object in the schema cannot be set as a whole.
+    merge_config(cfg, patch, "--set", "");
+}
+
+namespace {
+struct Reader {
+    const json& root;
+    const std::string& file;
+    const json& at(const std::string& path) const {
+        const json* j = &root;
+        size_t s = 0;
+        while (true) {
+            size_t d = path.find('.', s);
+            j = &j->at(path.substr(s, d == std::string::npos ? std::string::npos : d - s));
+            if (d == std::string::npos) return *j;
+            s = d + 1;
+        }
+    }
+    uint64_t u(const std::string& p, uint64_t lo, uint64_t hi) const {
+        const json& j = at(p);
+        double v = j.get<double>();
+        if (!(v >= double(lo) && v <= double(hi)))
+            throw input_error(file, p, "value " + j.dump() + " out of range [" + std::to_string(lo) +
+                                           ", " + std::to_string(hi) + "]");
+        return uint64_t(v);
+    }
+    double f(const std::string& p, double lo, double hi, bool lo_open = false) const {
+        double v = at(p).get<double>();
+        if (!std::isfinite(v) || v < lo || v > hi || (lo_open && v == lo)) {
+            std::ostringstream os;
+            os << "value " << at(p).dump() << " out of range " << (lo_open ? "(" : "[") << lo
+               << ", " << hi << "]";
+            throw input_error(file, p, os.str());
+        }
+        return v;
+    }
+    std::string s(const std::string& p, std::initializer_list<const char*> allowed,
+                  std::initializer_list<const char*> implemented) const {
+        std::string v = at(p).get<std::string>();
+        bool known = false, done = false;
+        for (auto a : allowed) known = known || v == a;
+        for (auto a : implemented) done = done || v == a;
+        if (!known) {
+            std::string list;
+            for (auto a : allowed) list += std::string(list.empty() ? "" : " | ") + a;
+            throw input_error(file, p, "unknown value \"" + v + "\" (expected " + list + ")");
+        }
+        if (!done) throw input_error(file, p, "\"" + v + "\" is not implemented yet");
+        return v;
+    }
+};
+
+bool pow2(uint64_t v) { return v && !(v & (v - 1)); }
+}  // namespace
+
+Config parse_config(const json& cfg, const std::string& file) {
+    Reader r{cfg, file};
+    Config c;
+    c.hiz.algorithm = r.s("hiz.algorithm",
+                          {"none", "oracle", "forward", "instant_feedback", "feedback", "zmask",
+                           "packed_zmask", "tzslice"},
+                          {"none", "forward"});
+    c.hiz.latency_cycles = uint32_t(r.u("hiz.latency_cycles", 0, 1000));
+    c.codec.name = r.s("codec.name", {"raw", "depth_offset", "plane", "combined", "anchor", "aham11", "gpe"},
+                       {"raw"});
+    c.codec.placement = r.s("codec.placement", {"pre", "post"}, {"pre", "post"});
+    c.codec.compress_cycles = uint32_t(r.u("codec.compress_cycles", 0, 100000));
+    c.codec.decompress_cycles = uint32_t(r.u("codec.decompress_cycles", 0, 100000));
+    auto cache = [&](const std::string& p, CacheConfig& k) {
+        k.size_kb = uint32_t(r.u(p + ".size_kb", 1, 1u << 20));
+        k.ways = uint32_t(r.u(p + ".ways", 0, 64));
+        k.hit_cycles = uint32_t(r.u(p + ".hit_cycles", 0, 1000));
+        uint64_t lines = uint64_t(k.size_kb) * 1024 / kLineBytes;
+        if (k.ways && lines % k.ways)
+            throw input_error(file, p + ".ways", "cache of " + std::to_string(lines) +
+                                                     " lines is not a multiple of " +
+                                                     std::to_string(k.ways) + " ways");
+    };
+    cache("cache.depth", c.cache.depth);
+    cache("cache.hiz", c.cache.hiz);
+    cache("cache.tile_table", c.cache.tile_table);
+    c.memory.latency_ns = r.f("memory.latency_ns", 0.0, 1e6);
+    c.memory.bytes_per_cycle = uint32_t(r.u("memory.bytes_per_cycle", 1, 4096));
+    c.memory.clock_mhz = r.f("memory.clock_mhz", 0.0, 1e5, true);
+    c.memory.transaction_bytes = uint32_t(r.u("memory.transaction_bytes", 64, 64));
+    c.timing.mode = r.s("timing.mode", {"functional", "lt", "at"}, {"functional", "lt"});
+    c.timing.quantum_ns = r.f("timing.quantum_ns", 0.0, 1e9, true);
+    c.timing.clock_mhz = r.f("timing.clock_mhz", 0.0, 1e5, true);
+    c.raster.tile_width = uint32_t(r.u("raster.tile_width", 1, 64));
+    c.raster.tile_height = uint32_t(r.u("raster.tile_height", 1, 64));
+    if (!pow2(c.raster.tile_width)) throw input_error(file, "raster.tile_width", "must be a power of two");
+    if (!pow2(c.raster.tile_height)) throw input_error(file, "raster.tile_height", "must be a power of two");
+    c.raster.samples_per_cycle = uint32_t(r.u("raster.samples_per_cycle", 1, 4096));
+    c.raster.setup_cycles = uint32_t(r.u("raster.setup_cycles", 0, 10000));
+    c.raster.fifo_depth = uint32_t(r.u("raster.fifo_depth", 1, 4096));
+    c.frontend.cycles_per_triangle = uint32_t(r.u("frontend.cycles_per_triangle", 0, 100000));
+    c.ztest.samples_per_cycle = uint32_t(r.u("ztest.samples_per_cycle", 1, 4096));
+    c.ztest.fifo_depth = uint32_t(r.u("ztest.fifo_depth", 1, 4096));
+    c.ztest.tiles_in_flight = uint32_t(r.u("ztest.tiles_in_flight", 1, 4096));
+    std::string fmt = r.at("depth.format").get<std::string>();
+    if (!parse_format(fmt, c.depth.format))
+        throw input_error(file, "depth.format",
+                          "unknown format \"" + fmt +
+                              "\" (expected unorm16 | unorm24 | unorm32 | float32 | float32_complementary)");
+    c.scene.spp = uint32_t(r.u("scene.spp", 1, 16));
+    if (!pow2(c.scene.spp)) throw input_error(file, "scene.spp", "must be 1, 2, 4, 8 or 16");
+    c.scene.seed = r.u("scene.seed", 0, (uint64_t(1) << 53));
+    c.scene.width = uint32_t(r.u("scene.width", 0, 16384));
+    c.scene.height = uint32_t(r.u("scene.height", 0, 16384));
+    uint64_t tile_samples = uint64_t(c.raster.tile_width) * c.raster.tile_height * c.scene.spp;
+    if (tile_samples > 4096)
+        throw input_error(file, "raster.tile_width",
+                          "tile of " + std::to_string(tile_samples) + " samples exceeds 4096");
+    if ((tile_samples * 4) % kLineBytes)
+        throw input_error(file, "raster.tile_width",
+                          "tile of " + std::to_string(tile_samples) +
+                              " samples is not a whole number of 64-byte lines (needs 16n samples)");
+    return c;
+}
+
+json read_json_file(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw input_error(path, "", "cannot open file");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    try {
+        return json::parse(ss.str());
+    } catch (const json::parse_error& e) {
+        std::string what = e.what();
+        for (auto& ch : what) if (ch == '\n') ch = ' ';
+        throw input_error(path, "byte " + std::to_string(e.byte), "malformed JSON (" + what + ")");
+    }
+}
+
+const std::vector<Preset>& presets() {
+    static const std::vector<Preset> p = {
+        {"default", "8x8-pixel tiles, RAW codec, FORWARD HiZ, 32 kB depth / 16 kB HiZ / 4 kB tile-table caches, LT timing",
+         json::object()},
+        {"no_hiz", "the default without HiZ culling: every tile goes to the per-sample depth test",
+         json{{"hiz", {{"algorithm", "none"}}}}},
+        {"paper1_raw", "Paper I's memory system: 8x8 tiles, 64 B lines, RAW depth, 64 kB tile cache, 4 kB tile-table cache",
+         json{{"raster", {{"tile_width", 8}, {"tile_height", 8}}},
+              {"cache", {{"depth", {{"size_kb", 64}}}, {"tile_table", {{"size_kb", 4}}}}}}},
+        {"paper3_raw_baseline", "Paper III's efficient RAW baseline: tiles of one cache line (4x4 pixels at 1 spp; 2x2 at 4 spp)",
+         json{{"raster", {{"tile_width", 2}, {"tile_height", 2}}}}},
+        {"paper4_forward", "Paper IV's setup with FORWARD HiZ: 32 kB depth cache, 16 kB HiZ cache, LRU, 64 B lines",
+         json{{"cache", {{"depth", {{"size_kb", 32}}}, {"hiz", {{"size_kb", 16}}}}}, {"hiz", {{"algorithm", "forward"}}}}},
+        {"functional", "untimed functional mode: same depth buffer and byte counts, no simulated time",
+         json{{"timing", {{"mode", "functional"}}}}},
+    };
+    return p;
+}
+
+const Preset* find_preset(const std::string& name) {
+    for (const auto& p : presets())
+        if (p.name == name) return &p;
+    return nullptr;
+}
+
+}  // namespace stochz

@@ -1,0 +1,96 @@
+// The architecture configuration: typed structs parsed from JSON (defaults,
+// then a preset, then --config, then --set key.path=value). Every field has
+// a default and a range check; unknown keys are errors. The resolved JSON is
+// written to stats.json under "config".
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "rtl_models/depth_format.h"
+
+namespace stochz {
+
+struct CacheConfig {
+    uint32_t size_kb = 32;
+    uint32_t ways = 4;        // 0: fully associative
+    uint32_t hit_cycles = 2;
+};
+
+struct Config {
+    struct Hiz {
+        std::string algorithm = "forward";  // none | forward (the family: issue 5)
+        uint32_t latency_cycles = 4;
+    } hiz;
+    struct Codec {
+        std::string name = "raw";
+        std::string placement = "post";
+        uint32_t compress_cycles = 4, decompress_cycles = 2;
+    } codec;
+    struct Caches {
+        CacheConfig depth{32, 4, 2}, hiz{16, 4, 1}, tile_table{4, 4, 1};
+    } cache;
+    struct Memory {
+        double latency_ns = 100.0;
+        uint32_t bytes_per_cycle = 32;
+        double clock_mhz = 1000.0;
+        uint32_t transaction_bytes = 64;
+    } memory;
+    struct Timing {
+        std::string mode = "lt";  // functional | lt (at: issue 6)
+        double quantum_ns = 1000.0;
+        double clock_mhz = 1000.0;  // pipeline clock
+    } timing;
+    struct Raster {
+        uint32_t tile_width = 8, tile_height = 8;
+        uint32_t samples_per_cycle = 16;
+        uint32_t setup_cycles = 2;
+        uint32_t fifo_depth = 8;
+    } raster;
+    struct FrontEnd {
+        uint32_t cycles_per_triangle = 1;
+    } frontend;
+    struct ZTest {
+        uint32_t samples_per_cycle = 16;
+        uint32_t fifo_depth = 8;
+        uint32_t tiles_in_flight = 8;
+    } ztest;
+    struct Depth {
+        DepthFormat format = DepthFormat::Unorm24;
+    } depth;
+    struct SceneCfg {
+        uint32_t spp = 4;
+        uint64_t seed = 1;
+        uint32_t width = 0, height = 0;  // 0: the scene's own size
+    } scene;
+
+    bool timed() const { return timing.mode != "functional"; }
+};
+
+// Defaults as JSON (the schema: every valid key with its type).
+nlohmann::json default_config_json();
+
+// Recursively merges `patch` into `base`; a key not in base, or a value of
+// another type, is an InputError naming `file` and the dotted path.
+void merge_config(nlohmann::json& base, const nlohmann::json& patch, const std::string& file,
+                  const std::string& path = "");
+
+// Applies one "key.path=value" override (value parsed as JSON, else taken as a string).
+void apply_set(nlohmann::json& cfg, const std::string& assignment);
+
+// Typed config with range checks; InputError names `file` and the field.
+Config parse_config(const nlohmann::json& cfg, const std::string& file);
+
+// Reads a --config file (InputError on missing file or malformed JSON).
+nlohmann::json read_json_file(const std::string& path);
+
+struct Preset {
+    std::string name, summary;
+    nlohmann::json patch;
+};
+const std::vector<Preset>& presets();
+const Preset* find_preset(const std::string& name);
+
+}  // namespace stochz

@@ -1,0 +1,74 @@
+// Depth unit: per-sample depth test and write of each tile, read-modify-write
+// through the depth cache, tile headers through the tile-table cache.
+//
+// Up to `tiles_in_flight` tiles overlap (their line fetches run in parallel),
+// so a later triangle's tile can be fetched while an earlier one is tested.
+// The tile scoreboard is the interlock that keeps API order per sample: a tile
+// may not start reading a screen tile until the previous in-flight access to
+// the same screen tile has written it back. Data is updated in arrival order
+// (the order the rasterizer emitted, which is API order per tile).
+//
+// Lines: a RAW tile is read per 64-byte line, and only the lines the
+// triangle covers; a line that is fully covered by a tile HiZ proved to pass
+// is written without being read. A cleared tile (tile-table clear bit) is
+// never read: its lines are created with the clear value.
+#pragma once
+#include <unordered_map>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <systemc>
+#include <tlm>
+#include <tlm_utils/simple_initiator_socket.h>
+
+#include "tlm/config.h"
+#include "tlm/memory_map.h"
+#include "tlm/payloads.h"
+#include "tlm/pipe_socket.h"
+#include "tlm/timing.h"
+
+namespace stochz {
+
+class DepthUnit : public sc_core::sc_module {
+public:
+    PipeTargetSocket<TileTxn> tiles_in;
+    PipeInitiatorSocket<FeedbackTxn> feedback_out;
+    tlm_utils::simple_initiator_socket<DepthUnit> to_depth_cache;
+    tlm_utils::simple_initiator_socket<DepthUnit> to_tile_table;
+
+    DepthUnit(sc_core::sc_module_name name, const Config& cfg, const MemoryMap& map,
+              const SamplePattern& pattern, const TileGeometry& geo);
+
+    void report(nlohmann::json& stats) const;
+    sc_time last_retire() const { return pipe_.last_retire(); }
+    // Observed interlock waits: tiles whose start was held by the scoreboard.
+    uint64_t interlock_stalls() const { return interlock_stalls_; }
+
+    // For testbenches: issue and completion time of every tile, in order.
+    struct TileTiming { uint32_t tile_index, triangle_id; sc_time issue, done; };
+    void record_timing(std::vector<TileTiming>* log) { timing_log_ = log; }
+
+private:
+    void on_tile(TileTxn& t, sc_time& delay);
+    sc_time line_access(tlm_utils::simple_initiator_socket<DepthUnit>& port, tlm::tlm_command cmd,
+                        uint64_t addr, uint8_t* data, const sc_time& at);
+
+    const SamplePattern& pattern_;
+    TileGeometry geo_;
+    MemoryMap map_;
+    DepthFormat format_;
+    bool timed_;
+    double clock_mhz_;
+    uint32_t samples_per_cycle_;
+    InOrderPipe pipe_;
+    sc_time compute_free_;
+    std::unordered_map<uint32_t, sc_time> scoreboard_;  // screen tile -> last in-flight write done
+    std::vector<uint32_t> words_;
+    tlm::tlm_generic_payload gp_;
+    std::vector<TileTiming>* timing_log_ = nullptr;
+    uint64_t tiles_ = 0, tested_ = 0, passed_ = 0, written_ = 0;
+    uint64_t lines_read_ = 0, lines_written_ = 0, lines_write_only_ = 0, tiles_cleared_ = 0;
+    uint64_t header_reads_ = 0, header_writes_ = 0, interlock_stalls_ = 0;
+};
+
+}  // namespace stochz

@@ -1,0 +1,74 @@
+#include "tlm/frontend.h"
+
+#include <chrono>
+#include <cstdio>
+
+namespace stochz {
+
+using namespace sc_core;
+
+GeometryFrontEnd::GeometryFrontEnd(sc_module_name name, const Scene& scene, const Config& cfg)
+    : sc_module(name), triangles_out("triangles_out"), scene_(scene), timed_(cfg.timed()),
+      per_triangle_(cycles(cfg.frontend.cycles_per_triangle, cfg.timing.clock_mhz)) {
+    tlm_utils::tlm_quantumkeeper::set_global_quantum(sc_time(cfg.timing.quantum_ns, SC_NS));
+    qk_.reset();
+    SC_HAS_PROCESS(GeometryFrontEnd);
+    SC_THREAD(run);
+}
+
+void GeometryFrontEnd::run() {
+    using clock = std::chrono::steady_clock;
+    const auto wall0 = clock::now();
+    auto last_print = wall0;
+    bool printed = false;
+    const size_t total = scene_.triangle_count();
+    size_t source_done = 0;
+    std::vector<ClipTriangle> batch;
+    TriangleTxn txn;
+    uint32_t id = 0;
+    sc_time t = sc_time_stamp();
+    for (size_t d = 0; d < scene_.draws.size(); ++d) {
+        batch.clear();
+        transform_and_clip_draw(scene_, d, batch, stats_);
+        source_done += scene_.draws[d].mesh->triangle_count();
+        for (const ClipTriangle& tri : batch) {
+            if (kept_) kept_->push_back(tri);
+            txn.tri = tri;
+            txn.id = id++;
+            if (timed_) t += per_triangle_;
+            sc_time delay = timed_ ? t - sc_time_stamp() : SC_ZERO_TIME;
+            triangles_out.send(txn, delay);
+            ++sent_;
+            if (timed_) {
+                t = sc_time_stamp() + delay;  // accepted by the rasterizer
+                qk_.set(t - sc_time_stamp());
+                if (qk_.need_sync()) {
+                    ++syncs_;
+                    qk_.sync();
+                }
+            }
+            if (progress_ && (sent_ & 1023) == 0) {
+                auto now = clock::now();
+                if (now - wall0 > std::chrono::seconds(2) && now - last_print > std::chrono::milliseconds(250)) {
+                    std::fprintf(stderr, "\rstochz: %zu/%zu source triangles (%.0f%%)", source_done, total,
+                                 total ? 100.0 * double(source_done) / double(total) : 100.0);
+                    last_print = now;
+                    printed = true;
+                }
+            }
+        }
+    }
+    if (printed) std::fprintf(stderr, "\rstochz: %zu/%zu source triangles, flushing caches\n", total, total);
+    frame_end_ = on_frame_end ? on_frame_end(timed_ ? t : sc_time_stamp()) : t;
+}
+
+void GeometryFrontEnd::report(nlohmann::json& st) const {
+    st["frontend.triangles_sent"] = sent_;
+    st["frontend.clip.trivially_accepted"] = stats_.clip.trivially_accepted;
+    st["frontend.clip.trivially_rejected"] = stats_.clip.trivially_rejected;
+    st["frontend.clip.clipped"] = stats_.clip.clipped;
+    st["frontend.non_finite_dropped"] = stats_.non_finite;
+    st["frontend.quantum_syncs"] = syncs_;
+}
+
+}  // namespace stochz

@@ -1,0 +1,52 @@
+// Geometry front end: walks the scene's draws in API order, transforms and
+// clips each draw's triangles (rtl_models/frontend_core.h) and streams them to
+// the rasterizer, one every `cycles_per_triangle`. It is the only thread of
+// the pipeline: every other block reacts to the transactions it starts, with
+// time carried in the annotated delays (loosely timed, temporal decoupling
+// through a tlm_quantumkeeper). At the end it flushes the caches.
+#pragma once
+#include <functional>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <systemc>
+#include <tlm_utils/tlm_quantumkeeper.h>
+
+#include "rtl_models/frontend_core.h"
+#include "tlm/config.h"
+#include "tlm/payloads.h"
+#include "tlm/pipe_socket.h"
+#include "tlm/timing.h"
+
+namespace stochz {
+
+class GeometryFrontEnd : public sc_core::sc_module {
+public:
+    PipeInitiatorSocket<TriangleTxn> triangles_out;
+
+    GeometryFrontEnd(sc_core::sc_module_name name, const Scene& scene, const Config& cfg);
+
+    // Called after the last triangle with the time it was accepted; returns
+    // the end of the frame (after flushes).
+    std::function<sc_time(const sc_time&)> on_frame_end;
+    // Keep the clipped triangles (for --dump triangles and the reference tests).
+    void keep_triangles(std::vector<ClipTriangle>* out) { kept_ = out; }
+    void set_progress(bool on) { progress_ = on; }
+
+    sc_time frame_end() const { return frame_end_; }
+    void report(nlohmann::json& stats) const;
+
+private:
+    void run();
+    const Scene& scene_;
+    bool timed_;
+    sc_time per_triangle_;
+    tlm_utils::tlm_quantumkeeper qk_;
+    FrontEndStats stats_;
+    std::vector<ClipTriangle>* kept_ = nullptr;
+    bool progress_ = false;
+    sc_time frame_end_;
+    uint64_t sent_ = 0, syncs_ = 0;
+};
+
+}  // namespace stochz

@@ -1,0 +1,104 @@
+#include "tlm/hiz_unit.h"
+
+#include <cstring>
+
+#include "rtl_models/codec.h"
+
+namespace stochz {
+
+using namespace sc_core;
+
+HizUnit::HizUnit(sc_module_name name, const Config& cfg, const MemoryMap& map)
+    : sc_module(name), tiles_in("tiles_in"), tiles_out("tiles_out"), feedback_in("feedback_in"),
+      to_cache("to_cache"), enabled_(cfg.hiz.algorithm != "none"), timed_(cfg.timed()),
+      format_(cfg.depth.format),
+      samples_per_tile_(cfg.raster.tile_width * cfg.raster.tile_height * cfg.scene.spp), map_(map),
+      latency_(cycles(cfg.hiz.latency_cycles, cfg.timing.clock_mhz)),
+      pipe_(cfg.raster.fifo_depth, cfg.hiz.latency_cycles + 1, cycles(1, cfg.timing.clock_mhz)) {
+    culls_per_tile_.assign(map.tile_count, 0);
+    tiles_in.on_receive([this](TileTxn& t, sc_time& d) { on_tile(t, d); });
+    feedback_in.on_receive([this](FeedbackTxn& f, sc_time& d) { on_feedback(f, d); });
+}
+
+sc_time HizUnit::line_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at) {
+    gp_.set_command(cmd);
+    gp_.set_address(addr);
+    gp_.set_data_ptr(data);
+    gp_.set_data_length(kLineBytes);
+    gp_.set_streaming_width(kLineBytes);
+    gp_.set_byte_enable_ptr(nullptr);
+    gp_.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+    sc_time now = sc_time_stamp();
+    sc_time d = timed_ ? at - now : SC_ZERO_TIME;
+    to_cache->b_transport(gp_, d);
+    if (gp_.is_response_error()) SC_REPORT_FATAL(name(), "HiZ cache access failed");
+    return now + d;
+}
+
+void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
+    const sc_time now = sc_time_stamp();
+    const sc_time arrival = now + delay;
+    const sc_time accepted = timed_ ? pipe_.accept(arrival) : now;
+    sc_time at = timed_ ? pipe_.issue(accepted) : now;
+    ++tested_;
+    CoarseDecision dec = CoarseDecision::Ambiguous;
+    if (enabled_) {
+        uint64_t a = map_.hiz_addr(t.tile_index);
+        uint64_t line = a - a % kLineBytes;
+        uint8_t buf[kLineBytes];
+        at = line_access(tlm::TLM_READ_COMMAND, line, buf, at);
+        CoarseEntry e;
+        std::memcpy(&e.zmin_key, buf + (a - line), 4);
+        std::memcpy(&e.zmax_key, buf + (a - line) + 4, 4);
+        const TriangleSetup& s = *t.setup;
+        const TileCoverage& c = *t.cov;
+        dec = coarse_test(s.state.compare, e, c.zmin_key, c.zmax_key);
+        if (dec != CoarseDecision::Cull) {
+            CoarseEntry u = e;
+            forward_update(s.state.compare, s.state.depth_write, u, c.zmin_key, c.zmax_key, c.full);
+            if (u.zmin_key != e.zmin_key || u.zmax_key != e.zmax_key) {
+                ++updates_;
+                std::memcpy(buf + (a - line), &u.zmin_key, 4);
+                std::memcpy(buf + (a - line) + 4, &u.zmax_key, 4);
+                line_access(tlm::TLM_WRITE_COMMAND, line, buf, at);
+            }
+        }
+    }
+    if (timed_) at += latency_;
+    t.decision = dec;
+    if (log_) log_->push_back({t.triangle_id, t.tile_index, dec});
+    switch (dec) {
+        case CoarseDecision::Cull:
+            ++culled_;
+            ++culls_per_tile_[t.tile_index];
+            culled_16_ += double(samples_per_tile_) / 16.0;
+            break;
+        case CoarseDecision::Pass: ++passed_; break;
+        default: ++ambiguous_; break;
+    }
+    sc_time done = at;
+    if (dec != CoarseDecision::Cull) {
+        sc_time d = timed_ ? at - now : SC_ZERO_TIME;
+        tiles_out.send(t, d);
+        done = now + d;
+    }
+    if (timed_) pipe_.retire(done);
+    delay = timed_ ? accepted - now : SC_ZERO_TIME;
+}
+
+void HizUnit::on_feedback(FeedbackTxn&, sc_time&) {
+    // FORWARD and none take no feedback; counted so a mis-wired sender shows up.
+    ++feedback_;
+}
+
+void HizUnit::report(nlohmann::json& st) const {
+    st["hiz.tiles_tested"] = tested_;
+    st["hiz.tiles_culled"] = culled_;
+    st["hiz.tiles_passed"] = passed_;
+    st["hiz.tiles_ambiguous"] = ambiguous_;
+    st["hiz.culled_16"] = culled_16_;
+    st["hiz.coarse_updates"] = updates_;
+    st["hiz.feedback_messages"] = feedback_;
+}
+
+}  // namespace stochz

@@ -1,0 +1,63 @@
+// HiZ unit: coarse depth test of each tile against its coarse entry, read
+// and written through the HiZ cache on the memory bus (Paper IV).
+//   none     every tile is ambiguous; no coarse buffer traffic
+//   forward  zmin/zmax test and forward update (rtl_models/hiz_core.h)
+// Culled tiles stop here; the rest go to the depth unit with the decision.
+// `feedback_in` is the depth unit's channel back to HiZ (zmax feedback of the
+// later algorithms); FORWARD by definition ignores it.
+#pragma once
+#include <deque>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <systemc>
+#include <tlm>
+#include <tlm_utils/simple_initiator_socket.h>
+
+#include "tlm/config.h"
+#include "tlm/memory_map.h"
+#include "tlm/payloads.h"
+#include "tlm/pipe_socket.h"
+#include "tlm/timing.h"
+
+namespace stochz {
+
+struct CoarseDecisionRecord {
+    uint32_t triangle_id, tile_index;
+    CoarseDecision decision;
+};
+
+class HizUnit : public sc_core::sc_module {
+public:
+    PipeTargetSocket<TileTxn> tiles_in;
+    PipeInitiatorSocket<TileTxn> tiles_out;
+    PipeTargetSocket<FeedbackTxn> feedback_in;
+    tlm_utils::simple_initiator_socket<HizUnit> to_cache;
+
+    HizUnit(sc_core::sc_module_name name, const Config& cfg, const MemoryMap& map);
+
+    // Record every coarse decision (for the conservativeness checker).
+    void record_decisions(std::vector<CoarseDecisionRecord>* log) { log_ = log; }
+    void report(nlohmann::json& stats) const;
+    sc_time last_retire() const { return pipe_.last_retire(); }
+    const std::vector<uint32_t>& culls_per_tile() const { return culls_per_tile_; }
+
+private:
+    void on_tile(TileTxn& t, sc_time& delay);
+    void on_feedback(FeedbackTxn& f, sc_time& delay);
+    sc_time line_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at);
+
+    bool enabled_, timed_;
+    DepthFormat format_;
+    uint32_t samples_per_tile_;
+    MemoryMap map_;
+    sc_time latency_;
+    InOrderPipe pipe_;
+    tlm::tlm_generic_payload gp_;
+    std::vector<CoarseDecisionRecord>* log_ = nullptr;
+    std::vector<uint32_t> culls_per_tile_;
+    uint64_t tested_ = 0, culled_ = 0, passed_ = 0, ambiguous_ = 0, updates_ = 0, feedback_ = 0;
+    double culled_16_ = 0;
+};
+
+}  // namespace stochz

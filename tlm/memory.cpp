@@ -1,0 +1,91 @@
+#include "tlm/memory.h"
+
+#include <cstring>
+
+namespace stochz {
+
+using namespace sc_core;
+
+Memory::Memory(sc_module_name name, uint64_t bytes, sc_time latency)
+    : sc_module(name), target("target"), store_(bytes, 0), latency_(latency) {
+    target.register_b_transport(this, &Memory::b_transport);
+    target.register_transport_dbg(this, &Memory::transport_dbg);
+}
+
+bool Memory::access(tlm::tlm_generic_payload& gp) {
+    uint64_t a = gp.get_address(), n = gp.get_data_length();
+    if (a + n > store_.size() || a + n < a) {
+        gp.set_response_status(tlm::TLM_ADDRESS_ERROR_RESPONSE);
+        return false;
+    }
+    if (gp.get_byte_enable_ptr()) {
+        gp.set_response_status(tlm::TLM_BYTE_ENABLE_ERROR_RESPONSE);
+        return false;
+    }
+    if (gp.is_read()) std::memcpy(gp.get_data_ptr(), &store_[a], n);
+    else if (gp.is_write()) std::memcpy(&store_[a], gp.get_data_ptr(), n);
+    gp.set_response_status(tlm::TLM_OK_RESPONSE);
+    return true;
+}
+
+void Memory::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
+    if (!access(gp)) return;
+    if (gp.is_read()) { ++reads_; delay += latency_; }
+    else ++writes_;  // posted: the bus slot already carried the data
+}
+
+unsigned int Memory::transport_dbg(tlm::tlm_generic_payload& gp) {
+    return access(gp) ? gp.get_data_length() : 0;
+}
+
+MemoryBus::MemoryBus(sc_module_name name, const MemoryMap& map, uint32_t transaction_bytes,
+                     uint32_t bytes_per_cycle, double clock_mhz, bool timed)
+    : sc_module(name), clients("clients"), to_memory("to_memory"), map_(map),
+      transaction_bytes_(transaction_bytes),
+      slot_(cycles((transaction_bytes + bytes_per_cycle - 1) / bytes_per_cycle, clock_mhz)),
+      timed_(timed) {
+    clients.register_b_transport(this, &MemoryBus::b_transport);
+    clients.register_transport_dbg(this, &MemoryBus::transport_dbg);
+}
+
+void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
+    if (gp.get_data_length() != transaction_bytes_ || gp.get_address() % transaction_bytes_) {
+        gp.set_response_status(tlm::TLM_BURST_ERROR_RESPONSE);
+        return;
+    }
+    Stream s = map_.stream_of(gp.get_address());
+    bytes_[int(s)][gp.is_write() ? 1 : 0] += transaction_bytes_;
+    ++transactions_;
+    if (timed_) {
+        sc_time now = sc_time_stamp();
+        sc_time start = calendar_.book(now + delay, slot_, now);
+        delay = start + slot_ - now;
+    }
+    to_memory->b_transport(gp, delay);
+    if (!timed_) delay = SC_ZERO_TIME;
+}
+
+unsigned int MemoryBus::transport_dbg(int, tlm::tlm_generic_payload& gp) {
+    return to_memory->transport_dbg(gp);
+}
+
+uint64_t MemoryBus::total_bytes() const {
+    uint64_t t = 0;
+    for (auto& s : bytes_) t += s[0] + s[1];
+    return t;
+}
+
+void MemoryBus::report(nlohmann::json& st) const {
+    st["memory.bytes.depth_read"] = bytes(Stream::Depth, false);
+    st["memory.bytes.depth_write"] = bytes(Stream::Depth, true);
+    st["memory.bytes.hiz_read"] = bytes(Stream::Hiz, false);
+    st["memory.bytes.hiz_write"] = bytes(Stream::Hiz, true);
+    st["memory.bytes.tile_table_read"] = bytes(Stream::TileTable, false);
+    st["memory.bytes.tile_table_write"] = bytes(Stream::TileTable, true);
+    st["memory.bytes.total"] = total_bytes();
+    st["memory.transactions"] = transactions_;
+    st["memory.bus_busy_ns"] = busy_time().to_seconds() * 1e9;
+    st["memory.bus_wait_ns"] = wait_time().to_seconds() * 1e9;
+}
+
+}  // namespace stochz

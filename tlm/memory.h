@@ -1,0 +1,72 @@
+// Memory bus and the memory behind it.
+//
+// MemoryBus: fixed-size transactions (64 B), `bytes_per_cycle` at `clock_mhz`;
+// each transaction books its transfer slot on a SlotCalendar (order-
+// independent under temporal decoupling), then the memory's latency applies
+// to reads. Bytes are counted per stream (depth, HiZ, tile table) by address.
+// Memory: the backing store the depth buffer is finally read from. Fixed
+// access latency for now (the DRAM model with banks and rows is issue 6).
+#pragma once
+#include <array>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <systemc>
+#include <tlm>
+#include <tlm_utils/multi_passthrough_target_socket.h>
+#include <tlm_utils/simple_initiator_socket.h>
+#include <tlm_utils/simple_target_socket.h>
+
+#include "tlm/memory_map.h"
+#include "tlm/timing.h"
+
+namespace stochz {
+
+class Memory : public sc_core::sc_module {
+public:
+    tlm_utils::simple_target_socket<Memory> target;
+
+    Memory(sc_core::sc_module_name name, uint64_t bytes, sc_time latency);
+    uint8_t* data() { return store_.data(); }
+    const uint8_t* data() const { return store_.data(); }
+    uint64_t size() const { return store_.size(); }
+    uint64_t reads() const { return reads_; }
+    uint64_t writes() const { return writes_; }
+
+private:
+    void b_transport(tlm::tlm_generic_payload& gp, sc_time& delay);
+    unsigned int transport_dbg(tlm::tlm_generic_payload& gp);
+    bool access(tlm::tlm_generic_payload& gp);
+    std::vector<uint8_t> store_;
+    sc_time latency_;
+    uint64_t reads_ = 0, writes_ = 0;
+};
+
+class MemoryBus : public sc_core::sc_module {
+public:
+    tlm_utils::multi_passthrough_target_socket<MemoryBus> clients;
+    tlm_utils::simple_initiator_socket<MemoryBus> to_memory;
+
+    MemoryBus(sc_core::sc_module_name name, const MemoryMap& map, uint32_t transaction_bytes,
+              uint32_t bytes_per_cycle, double clock_mhz, bool timed);
+
+    uint64_t bytes(Stream s, bool write) const { return bytes_[int(s)][write ? 1 : 0]; }
+    uint64_t total_bytes() const;
+    uint64_t transactions() const { return transactions_; }
+    sc_time busy_time() const { return sc_time::from_value(calendar_.busy_value()); }
+    sc_time wait_time() const { return sc_time::from_value(calendar_.waited_value()); }
+    void report(nlohmann::json& stats) const;
+
+private:
+    void b_transport(int id, tlm::tlm_generic_payload& gp, sc_time& delay);
+    unsigned int transport_dbg(int id, tlm::tlm_generic_payload& gp);
+    MemoryMap map_;
+    uint32_t transaction_bytes_;
+    sc_time slot_;
+    bool timed_;
+    SlotCalendar calendar_;
+    std::array<std::array<uint64_t, 2>, kStreams> bytes_{};
+    uint64_t transactions_ = 0;
+};
+
+}  // namespace stochz

@@ -1,0 +1,44 @@
+// Where each stream lives in the memory model (docs/ARCHITECTURE.md):
+//   depth tiles  [depth_base, +tile_count * tile_bytes)   tile i at depth_base + i * tile_bytes
+//   HiZ coarse   [hiz_base, +tile_count * 8)              entry i: zmin key, zmax key (u32 LE)
+//   tile table   [tile_table_base, +tile_count * 4)       header i (rtl_models/tile_table.h)
+// Each region starts on a 4 kB boundary. The bus counts bytes per stream by region.
+#pragma once
+#include <cstdint>
+
+#include "rtl_models/raster_core.h"
+
+namespace stochz {
+
+enum class Stream : uint8_t { Depth = 0, Hiz = 1, TileTable = 2 };
+constexpr int kStreams = 3;
+inline const char* stream_name(Stream s) {
+    return s == Stream::Depth ? "depth" : s == Stream::Hiz ? "hiz" : "tile_table";
+}
+
+constexpr uint32_t kHizEntryBytes = 8;
+
+struct MemoryMap {
+    uint64_t tile_count = 0, tile_bytes = 0;
+    uint64_t depth_base = 0, hiz_base = 0, tile_table_base = 0, end = 0;
+
+    static uint64_t align(uint64_t v) { return (v + 4095) & ~uint64_t(4095); }
+    explicit MemoryMap(const TileGeometry& g = TileGeometry{}) {
+        tile_count = uint64_t(g.tile_count());
+        tile_bytes = uint64_t(g.tile_bytes());
+        depth_base = 0;
+        hiz_base = align(depth_base + tile_count * tile_bytes);
+        tile_table_base = align(hiz_base + tile_count * kHizEntryBytes);
+        end = align(tile_table_base + tile_count * 4);
+    }
+    uint64_t tile_addr(uint64_t tile) const { return depth_base + tile * tile_bytes; }
+    uint64_t hiz_addr(uint64_t tile) const { return hiz_base + tile * kHizEntryBytes; }
+    uint64_t header_addr(uint64_t tile) const { return tile_table_base + tile * 4; }
+    Stream stream_of(uint64_t addr) const {
+        if (addr >= tile_table_base) return Stream::TileTable;
+        if (addr >= hiz_base) return Stream::Hiz;
+        return Stream::Depth;
+    }
+};
+
+}  // namespace stochz

@@ -1,0 +1,195 @@
+#include "tlm/outputs.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
+
+#include <stb_image_write.h>
+
+#include "rtl_models/errors.h"
+#include "rtl_models/sample_pattern.h"
+
+namespace stochz {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+void write_file(const fs::path& p, const void* data, size_t n) {
+    std::ofstream f(p, std::ios::binary);
+    f.write(static_cast<const char*>(data), std::streamsize(n));
+    if (!f) throw std::runtime_error("cannot write " + p.string());
+}
+void write_text(const fs::path& p, const std::string& s) { write_file(p, s.data(), s.size()); }
+
+json mat_json(const glm::dmat4& m) {
+    json a = json::array();
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) a.push_back(m[c][r]);  // column-major, as glTF
+    return a;
+}
+
+// Perceptual-ish false colour ramp for t in [0, 1] (dark blue -> yellow).
+void ramp(double t, uint8_t* rgb) {
+    t = std::clamp(t, 0.0, 1.0);
+    const double stops[5][3] = {{0.05, 0.03, 0.25}, {0.35, 0.1, 0.55}, {0.8, 0.25, 0.35}, {0.98, 0.6, 0.1}, {1.0, 0.95, 0.4}};
+    double s = t * 4.0;
+    int i = std::min(3, int(s));
+    double f = s - i;
+    for (int c = 0; c < 3; ++c) rgb[c] = uint8_t(255.0 * (stops[i][c] * (1 - f) + stops[i + 1][c] * f));
+}
+
+void write_images(const fs::path& dir, const Config& cfg, const FrameResult& r) {
+    fs::create_directories(dir);
+    const int W = r.width, H = r.height, S = r.spp;
+    const DepthFormat f = cfg.depth.format;
+    const uint32_t clearw = clear_word(f);
+    // Depth: mean d of the pixel's samples, contrast-stretched over the written range.
+    std::vector<double> d(size_t(W) * H, -1.0);
+    double lo = 1.0, hi = 0.0;
+    for (size_t p = 0; p < d.size(); ++p) {
+        double sum = 0;
+        int n = 0;
+        for (int i = 0; i < S; ++i) {
+            uint32_t w = r.depth[p * S + i];
+            if (w == clearw) continue;
+            sum += decode_depth(f, w);
+            ++n;
+        }
+        if (n) {
+            d[p] = sum / n;
+            lo = std::min(lo, d[p]);
+            hi = std::max(hi, d[p]);
+        }
+    }
+    std::vector<uint8_t> img(size_t(W) * H * 3);
+    for (size_t p = 0; p < d.size(); ++p) {
+        uint8_t* px = &img[p * 3];
+        if (d[p] < 0) { px[0] = 20; px[1] = 24; px[2] = 40; continue; }
+        double t = hi > lo ? (d[p] - lo) / (hi - lo) : 0.0;
+        uint8_t g = uint8_t(255.0 * (1.0 - 0.85 * t));  // near is bright
+        px[0] = px[1] = px[2] = g;
+    }
+    stbi_write_png((dir / "depth.png").string().c_str(), W, H, 3, img.data(), W * 3);
+    // HiZ culled tiles: culls per tile in false colour over the dimmed depth.
+    const int tw = int(cfg.raster.tile_width), th = int(cfg.raster.tile_height);
+    const int tx = (W + tw - 1) / tw;
+    uint32_t maxc = 1;
+    for (uint32_t c : r.hiz_culls_per_tile) maxc = std::max(maxc, c);
+    std::vector<uint8_t> cul(img.size());
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            size_t p = size_t(y) * W + x;
+            uint32_t c = r.hiz_culls_per_tile[size_t(y / th) * tx + x / tw];
+            uint8_t* o = &cul[p * 3];
+            if (c == 0) {
+                for (int k = 0; k < 3; ++k) o[k] = uint8_t(img[p * 3 + k] / 3);
+            } else {
+                ramp(std::log1p(double(c)) / std::log1p(double(maxc)), o);
+            }
+        }
+    stbi_write_png((dir / "hiz_culled.png").string().c_str(), W, H, 3, cul.data(), W * 3);
+}
+
+}  // namespace
+
+void write_outputs(const OutputOptions& o, const Scene& scene, const Config& cfg, const FrameResult& r) {
+    fs::path out(o.dir);
+    fs::path staging = out.parent_path() / (out.filename().string() + ".partial-" + std::to_string(::getpid()));
+    fs::remove_all(staging);
+    fs::create_directories(staging);
+    try {
+        write_text(staging / "stats.json", r.stats.dump(2) + "\n");
+        write_file(staging / "depth.bin", r.depth.data(), r.depth.size() * 4);
+        SamplePattern pat(r.spp, cfg.scene.seed);
+        json offs = json::array();
+        for (int i = 0; i < r.spp; ++i)
+            offs.push_back({double(pat.sub_x(i)) / kSubpixelScale, double(pat.sub_y(i)) / kSubpixelScale});
+        json dj = {{"width", r.width},
+                   {"height", r.height},
+                   {"spp", r.spp},
+                   {"format", format_name(cfg.depth.format)},
+                   {"word_bytes", 4},
+                   {"byte_order", "little"},
+                   {"order", "row-major pixels (row 0 at the top), then sample index"},
+                   {"clear_word", clear_word(cfg.depth.format)},
+                   {"sample_pattern", {{"seed", cfg.scene.seed}, {"xy_offsets_px", offs},
+                                       {"subpixel_bits", kSubpixelBits}}},
+                   {"hash", r.hash}};
+        write_text(staging / "depth.json", dj.dump(2) + "\n");
+        if (o.images) write_images(staging / "images", cfg, r);
+        if (o.dump_triangles) {
+            std::vector<uint32_t> words(r.triangles.size() * kTriangleRecordWords);
+            for (size_t i = 0; i < r.triangles.size(); ++i) pack_triangle_record(r.triangles[i], &words[i * kTriangleRecordWords]);
+            write_file(staging / "triangles.bin", words.data(), words.size() * 4);
+            json shutter = {{"view", mat_json(scene.camera.view)}, {"projection", mat_json(scene.camera.proj)},
+                            {"coc_c0", 0.0}, {"coc_c1", 0.0}};
+            json tj = {{"count", r.triangles.size()},
+                       {"record_words", kTriangleRecordWords},
+                       {"depth_format", format_name(cfg.depth.format)},
+                       {"clear_value", is_complementary(cfg.depth.format) ? 0.0 : 1.0},
+                       {"lens_aspect", 1.0},
+                       {"shutter_open", shutter},
+                       {"shutter_close", shutter}};
+            write_text(staging / "triangles.json", tj.dump(2) + "\n");
+        }
+        if (o.dump_samples) {
+            SamplePattern p(r.spp, cfg.scene.seed);
+            std::vector<float> s;
+            s.reserve(size_t(r.width) * r.height * r.spp * 5);
+            for (int y = 0; y < r.height; ++y)
+                for (int x = 0; x < r.width; ++x)
+                    for (int i = 0; i < r.spp; ++i) {
+                        SampleTUV t = p.tuv(x, y, i);
+                        s.push_back(float(x) + float(p.sub_x(i)) / kSubpixelScale);
+                        s.push_back(float(y) + float(p.sub_y(i)) / kSubpixelScale);
+                        s.push_back(t.t);
+                        s.push_back(t.u);
+                        s.push_back(t.v);
+                    }
+            write_file(staging / "samples.bin", s.data(), s.size() * 4);
+        }
+        // Move into place: only files this run wrote are replaced.
+        fs::create_directories(out);
+        for (auto& e : fs::directory_iterator(staging)) {
+            fs::path dst = out / e.path().filename();
+            fs::remove_all(dst);
+            fs::rename(e.path(), dst);
+        }
+        fs::remove_all(staging);
+    } catch (...) {
+        std::error_code ec;
+        fs::remove_all(staging, ec);
+        throw;
+    }
+}
+
+std::string human_summary(const FrameResult& r) {
+    const json& s = r.stats;
+    char buf[1024];
+    double mb = double(s["memory"]["bytes"]["total"].get<uint64_t>()) / 1e6;
+    uint64_t tested = s["hiz"]["tiles_tested"], culled = s["hiz"]["tiles_culled"];
+    std::snprintf(buf, sizeof buf,
+                  "scene %s: %dx%d, %d spp, %llu triangles\n"
+                  "  memory traffic %.3f MB (depth %.3f, HiZ %.3f, tile table %.3f)\n"
+                  "  HiZ (%s): %llu of %llu tiles culled (%.1f%%)\n"
+                  "  simulated frame %.3f us, wall %.3f s\n"
+                  "  depth buffer %s %s\n",
+                  s["scene"]["name"].get<std::string>().c_str(), r.width, r.height, r.spp,
+                  (unsigned long long)s["scene"]["triangles"].get<uint64_t>(), mb,
+                  double(s["memory"]["bytes"]["depth_read"].get<uint64_t>() + s["memory"]["bytes"]["depth_write"].get<uint64_t>()) / 1e6,
+                  double(s["memory"]["bytes"]["hiz_read"].get<uint64_t>() + s["memory"]["bytes"]["hiz_write"].get<uint64_t>()) / 1e6,
+                  double(s["memory"]["bytes"]["tile_table_read"].get<uint64_t>() + s["memory"]["bytes"]["tile_table_write"].get<uint64_t>()) / 1e6,
+                  s["hiz"]["algorithm"].get<std::string>().c_str(), (unsigned long long)culled,
+                  (unsigned long long)tested, tested ? 100.0 * double(culled) / double(tested) : 0.0,
+                  s["frame"]["simulated_ns"].get<double>() / 1e3, s["frame"]["wall_s"].get<double>(),
+                  s["depth_buffer"]["format"].get<std::string>().c_str(), r.hash.c_str());
+    return buf;
+}
+
+}  // namespace stochz

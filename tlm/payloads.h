@@ -1,0 +1,32 @@
+// Payloads on the pipeline links (scene -> front end -> rasterizer -> HiZ ->
+// depth unit, and the depth unit's feedback to HiZ). Memory-side links
+// carry tlm_generic_payload of one 64-byte line.
+#pragma once
+#include <cstdint>
+
+#include "rtl_models/hiz_core.h"
+#include "rtl_models/raster_core.h"
+#include "rtl_models/triangle.h"
+
+namespace stochz {
+
+struct TriangleTxn {
+    ClipTriangle tri;
+    uint32_t id = 0;  // API order across the frame
+};
+
+// A tile of one triangle: its coverage, the triangle's depth function and
+// [zmin, zmax] over the covered samples; HiZ adds its coarse decision.
+struct TileTxn {
+    const TriangleSetup* setup = nullptr;
+    const TileCoverage* cov = nullptr;
+    uint32_t tile_index = 0;
+    uint32_t triangle_id = 0;
+    CoarseDecision decision = CoarseDecision::Ambiguous;
+};
+
+struct FeedbackTxn {
+    FeedbackMessage msg;
+};
+
+}  // namespace stochz

@@ -1,0 +1,84 @@
+#include "tlm/rasterizer.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace stochz {
+
+using namespace sc_core;
+
+Rasterizer::Rasterizer(sc_module_name name, const Config& cfg, const SamplePattern& pattern,
+                       const TileGeometry& geo)
+    : sc_module(name), triangles_in("triangles_in"), tiles_out("tiles_out"), pattern_(pattern), geo_(geo),
+      format_(cfg.depth.format), timed_(cfg.timed()), clock_mhz_(cfg.timing.clock_mhz),
+      samples_per_cycle_(cfg.raster.samples_per_cycle),
+      setup_time_(cycles(cfg.raster.setup_cycles, cfg.timing.clock_mhz)),
+      pipe_(cfg.raster.fifo_depth, 1, cycles(1, cfg.timing.clock_mhz)) {
+    triangles_in.on_receive([this](TriangleTxn& t, sc_time& d) { on_triangle(t, d); });
+}
+
+void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
+    const sc_time now = sc_time_stamp();
+    const sc_time accepted = timed_ ? pipe_.accept(now + delay) : now;
+    sc_time t = timed_ ? pipe_.issue(accepted, out_free_) + setup_time_ : now;
+    ++in_;
+    SetupResult res = setup_triangle(txn.tri, geo_, format_, setup_);
+    if (res != SetupResult::Ok) {
+        switch (res) {
+            case SetupResult::Culled: ++culled_; break;
+            case SetupResult::Degenerate: ++degenerate_; break;
+            case SetupResult::OutsideScreen: ++outside_; break;
+            case SetupResult::NotStatic: ++not_static_; break;
+            default: break;
+        }
+        if (res == SetupResult::NotStatic)
+            throw std::logic_error("moving or defocused triangle reached the static rasterizer");
+    } else {
+        bool any = false;
+        const int tx0 = setup_.px0 / geo_.tile_w, tx1 = setup_.px1 / geo_.tile_w;
+        const int ty0 = setup_.py0 / geo_.tile_h, ty1 = setup_.py1 / geo_.tile_h;
+        for (int ty = ty0; ty <= ty1; ++ty)
+            for (int tx = tx0; tx <= tx1; ++tx) {
+                ++tiles_visited_;
+                if (timed_) {
+                    // Coverage tests of the bbox part inside this tile.
+                    int w = std::min(setup_.px1, (tx + 1) * geo_.tile_w - 1) - std::max(setup_.px0, tx * geo_.tile_w) + 1;
+                    int h = std::min(setup_.py1, (ty + 1) * geo_.tile_h - 1) - std::max(setup_.py0, ty * geo_.tile_h) + 1;
+                    uint64_t tests = uint64_t(w) * h * geo_.spp;
+                    t += cycles(double((tests + samples_per_cycle_ - 1) / samples_per_cycle_), clock_mhz_);
+                }
+                if (!rasterize_tile(setup_, pattern_, geo_, format_, tx, ty, cov_)) continue;
+                any = true;
+                ++tiles_out_;
+                samples_covered_ += uint64_t(cov_.covered);
+                TileTxn tile;
+                tile.setup = &setup_;
+                tile.cov = &cov_;
+                tile.tile_index = uint32_t(ty * geo_.tiles_x() + tx);
+                tile.triangle_id = txn.id;
+                sc_time d = timed_ ? t - now : SC_ZERO_TIME;
+                tiles_out.send(tile, d);
+                if (timed_) t = max_t(t, now + d);  // blocked until HiZ accepted it
+            }
+        if (!any) ++no_samples_;
+    }
+    if (timed_) {
+        out_free_ = t;
+        pipe_.retire(t);
+    }
+    delay = timed_ ? accepted - now : SC_ZERO_TIME;
+}
+
+void Rasterizer::report(nlohmann::json& st) const {
+    st["raster.triangles_in"] = in_;
+    st["raster.triangles_culled"] = culled_ + degenerate_ + outside_;
+    st["raster.triangles_backface_culled"] = culled_;
+    st["raster.triangles_degenerate"] = degenerate_;
+    st["raster.triangles_outside"] = outside_;
+    st["raster.triangles_without_samples"] = no_samples_;
+    st["raster.tiles_visited"] = tiles_visited_;
+    st["raster.tiles_out"] = tiles_out_;
+    st["raster.samples_covered"] = samples_covered_;
+}
+
+}  // namespace stochz

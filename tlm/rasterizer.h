@@ -1,0 +1,45 @@
+// Rasterizer: triangle setup, then the tiles of the triangle's bounding box
+// in row order, each with its coverage mask, the triangle's depth function
+// and its exact [zmin, zmax] over the covered samples. Throughput:
+// `setup_cycles` a triangle and `samples_per_cycle` coverage tests a cycle;
+// a tile leaves when the HiZ unit's FIFO accepts it.
+#pragma once
+#include <nlohmann/json.hpp>
+#include <systemc>
+
+#include "tlm/config.h"
+#include "tlm/payloads.h"
+#include "tlm/pipe_socket.h"
+#include "tlm/timing.h"
+
+namespace stochz {
+
+class Rasterizer : public sc_core::sc_module {
+public:
+    PipeTargetSocket<TriangleTxn> triangles_in;
+    PipeInitiatorSocket<TileTxn> tiles_out;
+
+    Rasterizer(sc_core::sc_module_name name, const Config& cfg, const SamplePattern& pattern,
+               const TileGeometry& geo);
+    void report(nlohmann::json& stats) const;
+    sc_time last_retire() const { return pipe_.last_retire(); }
+
+private:
+    void on_triangle(TriangleTxn& t, sc_time& delay);
+
+    const SamplePattern& pattern_;
+    TileGeometry geo_;
+    DepthFormat format_;
+    bool timed_;
+    double clock_mhz_;
+    uint32_t samples_per_cycle_;
+    sc_time setup_time_;
+    InOrderPipe pipe_;
+    sc_time out_free_;
+    TriangleSetup setup_;
+    TileCoverage cov_;
+    uint64_t in_ = 0, culled_ = 0, degenerate_ = 0, outside_ = 0, no_samples_ = 0;
+    uint64_t tiles_visited_ = 0, tiles_out_ = 0, samples_covered_ = 0, not_static_ = 0;
+};
+
+}  // namespace stochz

@@ -1,0 +1,209 @@
+#include "tlm/system.h"
+
+#include <chrono>
+#include <cstring>
+#include <memory>
+
+#include "rtl_models/hash.h"
+#include "rtl_models/tile_table.h"
+#include "tlm/cache_block.h"
+#include "tlm/codec_unit.h"
+#include "tlm/depth_unit.h"
+#include "tlm/frontend.h"
+#include "tlm/memory.h"
+#include "tlm/rasterizer.h"
+
+namespace stochz {
+
+using namespace sc_core;
+
+Scene resolve_scene_size(Scene s, const Config& cfg) {
+    if (cfg.scene.width) s.width = int(cfg.scene.width);
+    if (cfg.scene.height) s.height = int(cfg.scene.height);
+    return s;
+}
+
+nlohmann::json nest_dotted(const nlohmann::json& flat) {
+    nlohmann::json out = nlohmann::json::object();
+    for (auto it = flat.begin(); it != flat.end(); ++it) {
+        nlohmann::json* j = &out;
+        const std::string& k = it.key();
+        size_t s = 0;
+        while (true) {
+            size_t d = k.find('.', s);
+            if (d == std::string::npos) { (*j)[k.substr(s)] = it.value(); break; }
+            j = &(*j)[k.substr(s, d - s)];
+            s = d + 1;
+        }
+    }
+    return out;
+}
+
+namespace {
+
+// Top module: owns every block and the bindings.
+struct Top : sc_module {
+    TileGeometry geo;
+    MemoryMap map;
+    SamplePattern pattern;
+    Memory memory;
+    MemoryBus bus;
+    CodecUnit codec;
+    CacheBlock depth_cache, hiz_cache, tile_table_cache;
+    DepthUnit depth_unit;
+    HizUnit hiz;
+    Rasterizer raster;
+    GeometryFrontEnd frontend;
+
+    Top(sc_module_name n, const Scene& scene, const Config& cfg, const TileGeometry& g)
+        : sc_module(n), geo(g), map(g), pattern(int(cfg.scene.spp), cfg.scene.seed),
+          memory("memory", map.end, sc_time(cfg.memory.latency_ns, SC_NS)),
+          bus("bus", map, cfg.memory.transaction_bytes, cfg.memory.bytes_per_cycle, cfg.memory.clock_mhz,
+              cfg.timed()),
+          codec("codec", cfg.codec),
+          depth_cache("depth_cache", cfg.cache.depth, cfg.timing.clock_mhz, cfg.timed()),
+          hiz_cache("hiz_cache", cfg.cache.hiz, cfg.timing.clock_mhz, cfg.timed()),
+          tile_table_cache("tile_table_cache", cfg.cache.tile_table, cfg.timing.clock_mhz, cfg.timed()),
+          depth_unit("depth_unit", cfg, map, pattern, geo), hiz("hiz", cfg, map),
+          raster("rasterizer", cfg, pattern, geo), frontend("frontend", scene, cfg) {
+        frontend.triangles_out.bind(raster.triangles_in);
+        raster.tiles_out.bind(hiz.tiles_in);
+        hiz.tiles_out.bind(depth_unit.tiles_in);
+        depth_unit.feedback_out.bind(hiz.feedback_in);
+        hiz.to_cache.bind(hiz_cache.target);
+        depth_unit.to_depth_cache.bind(depth_cache.target);
+        depth_unit.to_tile_table.bind(tile_table_cache.target);
+        depth_cache.to_memory.bind(codec.from_cache);
+        codec.to_memory.bind(bus.clients);
+        hiz_cache.to_memory.bind(bus.clients);
+        tile_table_cache.to_memory.bind(bus.clients);
+        bus.to_memory.bind(memory.target);
+        fast_clear(cfg.depth.format);
+        frontend.on_frame_end = [this](const sc_time& at) {
+            sc_time t = max_t(at, max_t(depth_unit.last_retire(), max_t(hiz.last_retire(), raster.last_retire())));
+            sc_time end = depth_cache.flush(t);
+            end = max_t(end, hiz_cache.flush(t));
+            end = max_t(end, tile_table_cache.flush(t));
+            return end;
+        };
+    }
+
+    // The clear before the frame: every tile-table header gets its clear bit
+    // and every coarse entry the clear depth. Done by the previous frame's
+    // clear command, so not counted as this frame's traffic.
+    void fast_clear(DepthFormat f) {
+        uint8_t* m = memory.data();
+        uint32_t h = TileHeader{}.pack();
+        uint32_t k = depth_key(f, clear_word(f));
+        for (uint64_t i = 0; i < map.tile_count; ++i) {
+            std::memcpy(m + map.header_addr(i), &h, 4);
+            std::memcpy(m + map.hiz_addr(i), &k, 4);
+            std::memcpy(m + map.hiz_addr(i) + 4, &k, 4);
+        }
+    }
+};
+
+}  // namespace
+
+FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::json& resolved, const RunOptions& opt) {
+    auto wall0 = std::chrono::steady_clock::now();
+    TileGeometry geo;
+    geo.width = scene.width;
+    geo.height = scene.height;
+    geo.tile_w = int(cfg.raster.tile_width);
+    geo.tile_h = int(cfg.raster.tile_height);
+    geo.spp = int(cfg.scene.spp);
+
+    FrameResult r;
+    r.width = geo.width;
+    r.height = geo.height;
+    r.spp = geo.spp;
+    auto top = std::make_unique<Top>("stochz", scene, cfg, geo);
+    if (opt.keep_triangles) top->frontend.keep_triangles(&r.triangles);
+    if (opt.record_decisions) top->hiz.record_decisions(&r.decisions);
+    top->frontend.set_progress(opt.progress);
+    sc_start();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+
+    // Read the depth buffer back from memory through the tile table and the codec.
+    const uint8_t* mem = top->memory.data();
+    const int n = geo.samples_per_tile();
+    const uint32_t clearw = clear_word(cfg.depth.format);
+    r.depth.assign(size_t(geo.width) * geo.height * geo.spp, 0);
+    std::vector<uint32_t> words(static_cast<size_t>(n));
+    uint64_t tiles_clear = 0, bad_headers = 0;
+    for (int ty = 0; ty < geo.tiles_y(); ++ty)
+        for (int tx = 0; tx < geo.tiles_x(); ++tx) {
+            uint64_t ti = uint64_t(ty) * geo.tiles_x() + tx;
+            uint32_t hw;
+            std::memcpy(&hw, mem + top->map.header_addr(ti), 4);
+            TileHeader h = TileHeader::unpack(hw);
+            if (!TileHeader::valid_word(hw)) ++bad_headers;
+            if (h.clear) {
+                ++tiles_clear;
+                std::fill(words.begin(), words.end(), clearw);
+            } else if (!top->codec.codec().decompress(mem + top->map.tile_addr(ti), h.lines, h.mode, words.data(),
+                                                      uint32_t(n))) {
+                ++bad_headers;
+                std::fill(words.begin(), words.end(), clearw);
+            }
+            for (int ly = 0; ly < geo.tile_h; ++ly) {
+                int py = ty * geo.tile_h + ly;
+                if (py >= geo.height) break;
+                for (int lx = 0; lx < geo.tile_w; ++lx) {
+                    int px = tx * geo.tile_w + lx;
+                    if (px >= geo.width) break;
+                    std::memcpy(&r.depth[(size_t(py) * geo.width + px) * geo.spp],
+                                &words[size_t(ly * geo.tile_w + lx) * geo.spp], size_t(geo.spp) * 4);
+                }
+            }
+        }
+    if (bad_headers) throw std::logic_error("tile table holds malformed headers after the frame");
+    // Final coarse buffer, for the HiZ images and conservativeness checks.
+    r.coarse.resize(top->map.tile_count);
+    for (uint64_t i = 0; i < top->map.tile_count; ++i) {
+        std::memcpy(&r.coarse[i].zmin_key, mem + top->map.hiz_addr(i), 4);
+        std::memcpy(&r.coarse[i].zmax_key, mem + top->map.hiz_addr(i) + 4, 4);
+    }
+
+    r.hiz_culls_per_tile = top->hiz.culls_per_tile();
+    Fnv1a64 h;
+    h.update(r.depth.data(), r.depth.size() * 4);
+    r.hash = h.hex();
+
+    nlohmann::json flat;
+    flat["schema"] = 1;
+    flat["scene.name"] = scene.name;
+    flat["scene.source"] = scene.source;
+    flat["scene.triangles"] = scene.triangle_count();
+    flat["scene.draws"] = scene.draws.size();
+    flat["scene.width"] = geo.width;
+    flat["scene.height"] = geo.height;
+    flat["scene.spp"] = geo.spp;
+    flat["scene.seed"] = cfg.scene.seed;
+    flat["scene.effects.motion"] = false;
+    flat["scene.effects.defocus"] = false;
+    flat["frame.simulated_ns"] = cfg.timed() ? top->frontend.frame_end().to_seconds() * 1e9 : 0.0;
+    flat["frame.wall_s"] = wall;
+    flat["frame.tiles"] = top->map.tile_count;
+    flat["frame.tiles_never_written"] = tiles_clear;
+    top->frontend.report(flat);
+    top->raster.report(flat);
+    flat["hiz.algorithm"] = cfg.hiz.algorithm;
+    top->hiz.report(flat);
+    top->depth_unit.report(flat);
+    top->codec.report(flat);
+    top->depth_cache.report(flat, "cache.depth");
+    top->hiz_cache.report(flat, "cache.hiz");
+    top->tile_table_cache.report(flat, "cache.tile_table");
+    top->bus.report(flat);
+    flat["memory.reads"] = top->memory.reads();
+    flat["memory.writes"] = top->memory.writes();
+    flat["depth_buffer.format"] = format_name(cfg.depth.format);
+    flat["depth_buffer.hash"] = r.hash;
+    r.stats = nest_dotted(flat);
+    r.stats["config"] = resolved;
+    return r;
+}
+
+}  // namespace stochz

@@ -1,0 +1,54 @@
+// The system top: instantiates and binds every block (the module graph of
+// docs/ARCHITECTURE.md), runs one frame and reads the final depth buffer back
+// from the memory model through the tile table and the codec.
+//
+//   GeometryFrontEnd -> Rasterizer -> HizUnit -> DepthUnit
+//                                       |   ^         |   |
+//                                       |   '-feedback'   |
+//                                  HiZ cache     depth cache, tile-table cache
+//                                       |           |            |
+//                                       |       CodecUnit        |
+//                                       '----> MemoryBus <-------'
+//                                                  |
+//                                                Memory
+// SystemC elaborates once a process: call run_frame at most once.
+#pragma once
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "rtl_models/scene.h"
+#include "rtl_models/triangle.h"
+#include "tlm/config.h"
+#include "tlm/hiz_unit.h"
+
+namespace stochz {
+
+struct RunOptions {
+    bool keep_triangles = false;
+    bool record_decisions = false;
+    bool progress = false;
+};
+
+struct FrameResult {
+    int width = 0, height = 0, spp = 0;
+    std::vector<uint32_t> depth;   // depth.bin order: row-major pixels, then sample index
+    std::vector<ClipTriangle> triangles;
+    std::vector<CoarseDecisionRecord> decisions;
+    std::vector<uint32_t> hiz_culls_per_tile;   // for the culled-tiles image
+    std::vector<CoarseEntry> coarse;            // final coarse buffer, read back like depth
+    nlohmann::json stats;                       // nested, every stats.json key
+    std::string hash;
+};
+
+// Applies scene.width/height overrides from the config.
+Scene resolve_scene_size(Scene s, const Config& cfg);
+
+FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::json& resolved_config,
+                      const RunOptions& opt);
+
+// "a.b.c": v  ->  {"a": {"b": {"c": v}}}
+nlohmann::json nest_dotted(const nlohmann::json& flat);
+
+}  // namespace stochz
