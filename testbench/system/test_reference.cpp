@@ -1,0 +1,126 @@
+// System tests: the final depth buffer of every in-repo scene, read back from
+// the memory model through the tile table, equals the brute-force reference
+// bit for bit in every depth format; every HiZ decision is checked against
+// the exact buffer at the moment of the decision; the error against exact
+// depth stays within the bounds docs/NUMERICS.md reports.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <map>
+
+#include "rtl_models/frontend_core.h"
+#include "rtl_models/scene.h"
+#include "testbench/system/reference.h"
+#include "tlm/config.h"
+#include "tlm/system.h"
+
+using namespace stochz;
+
+namespace {
+
+struct Case {
+    const char* scene;
+    DepthFormat format;
+};
+
+// Largest error of a written sample against exact depth, in LSBs, that the
+// fp32 descriptor may cause (measured figures: docs/NUMERICS.md).
+double err_bound(DepthFormat f) {
+    switch (f) {
+        case DepthFormat::Unorm16: return 0.51;  // rounding alone is 0.5
+        case DepthFormat::Unorm24: return 8.0;   // measured up to 5.0 (engine)
+        default: return 16.0;                    // measured up to 10.6 (engine, complementary)
+    }
+}
+
+void run_case(const Case& c, std::vector<std::string> sets = {}) {
+    Scene scene = load_scene_file(std::string(STOCHZ_SOURCE_DIR) + "/scenes/" + c.scene + ".json");
+    nlohmann::json cfgj = default_config_json();
+    sets.push_back(std::string("depth.format=") + format_name(c.format));
+    for (auto& s : sets) apply_set(cfgj, s);
+    Config cfg = parse_config(cfgj, "test");
+    scene = resolve_scene_size(scene, cfg);
+    RunOptions opt;
+    opt.keep_triangles = true;
+    opt.record_decisions = true;
+    FrameResult r = run_frame(scene, cfg, cfgj, opt);
+
+    // The front end's output is the reference's input: check it against a direct transform.
+    FrontEndStats fs;
+    std::vector<ClipTriangle> direct = transform_and_clip_scene(scene, fs);
+    ASSERT_EQ(direct.size(), r.triangles.size());
+
+    // Decisions by (triangle, tile).
+    std::map<std::pair<uint32_t, uint32_t>, CoarseDecision> dec;
+    for (auto& d : r.decisions) dec[{d.triangle_id, d.tile_index}] = d.decision;
+    const int tw = int(cfg.raster.tile_width), th = int(cfg.raster.tile_height);
+    const int tiles_x = (r.width + tw - 1) / tw;
+    uint64_t bad_cull = 0, bad_pass = 0, checked = 0, culled_samples = 0;
+    auto visit = [&](size_t ti, int px, int py, int, bool pass, const std::vector<uint32_t>&) {
+        uint32_t tile = uint32_t((py / th) * tiles_x + px / tw);
+        auto it = dec.find({uint32_t(ti), tile});
+        ++checked;
+        if (it == dec.end()) { ++bad_cull; return; }  // the pipeline never saw this covered sample
+        if (it->second == CoarseDecision::Cull) {
+            ++culled_samples;
+            if (pass) ++bad_cull;
+        }
+        if (it->second == CoarseDecision::Pass && !pass) ++bad_pass;
+    };
+    stochz_ref::RefResult ref = stochz_ref::reference_depth(r.triangles, r.width, r.height, r.spp,
+                                                            cfg.scene.seed, c.format, visit);
+    ASSERT_EQ(ref.depth.size(), r.depth.size());
+    size_t mismatches = 0, first = SIZE_MAX;
+    for (size_t i = 0; i < ref.depth.size(); ++i)
+        if (ref.depth[i] != r.depth[i]) { if (!mismatches) first = i; ++mismatches; }
+    EXPECT_EQ(mismatches, 0u) << "first at sample " << first << " (pixel " << first / r.spp % r.width << ","
+                              << first / r.spp / r.width << ")";
+    EXPECT_EQ(bad_cull, 0u) << "tiles culled although a covered sample passes";
+    EXPECT_EQ(bad_pass, 0u) << "tiles passed although a covered sample fails";
+    EXPECT_GT(ref.samples_written, 0u);
+    // ClearCoatTest is a row of spheres with little occlusion: FORWARD culls nothing there.
+    if (cfg.hiz.algorithm != "none" && std::string(c.scene) != "clearcoat")
+        EXPECT_GT(culled_samples, 0u) << "HiZ culled nothing: checker vacuous";
+    EXPECT_LE(ref.max_err_lsb, err_bound(c.format));
+    // Final coarse buffer bounds the final depth of every tile.
+    if (cfg.hiz.algorithm != "none")
+        for (int py = 0; py < r.height; ++py)
+            for (int px = 0; px < r.width; ++px)
+                for (int s = 0; s < r.spp; ++s) {
+                    uint32_t k = depth_key(c.format, r.depth[(size_t(py) * r.width + px) * r.spp + s]);
+                    const CoarseEntry& e = r.coarse[size_t(py / th) * tiles_x + px / tw];
+                    ASSERT_LE(e.zmin_key, k);
+                    ASSERT_GE(e.zmax_key, k);
+                }
+    std::printf("[numerics] scene=%s format=%s samples_written=%llu max_err_lsb=%.4f max_eval_err_lsb=%.4f checked=%llu culled_samples=%llu\n",
+                c.scene, format_name(c.format), (unsigned long long)ref.samples_written, ref.max_err_lsb,
+                ref.max_eval_err_lsb, (unsigned long long)checked, (unsigned long long)culled_samples);
+}
+
+}  // namespace
+
+#define REF_TEST(scene, fmt_name, fmt) \
+    TEST(SystemReference, scene##_##fmt_name) { run_case({#scene, DepthFormat::fmt}); }
+
+REF_TEST(default, unorm16, Unorm16)
+REF_TEST(default, unorm24, Unorm24)
+REF_TEST(default, float32, Float32)
+REF_TEST(default, float32_complementary, Float32Complementary)
+REF_TEST(large_terrain, unorm16, Unorm16)
+REF_TEST(large_terrain, unorm24, Unorm24)
+REF_TEST(large_terrain, float32, Float32)
+REF_TEST(large_terrain, float32_complementary, Float32Complementary)
+REF_TEST(engine, unorm16, Unorm16)
+REF_TEST(engine, unorm24, Unorm24)
+REF_TEST(engine, float32, Float32)
+REF_TEST(engine, float32_complementary, Float32Complementary)
+REF_TEST(clearcoat, unorm16, Unorm16)
+REF_TEST(clearcoat, unorm24, Unorm24)
+REF_TEST(clearcoat, float32, Float32)
+REF_TEST(clearcoat, float32_complementary, Float32Complementary)
+
+// Architecture variations still match the reference (and so each other).
+TEST(SystemReference, default_spp1_tiles4x4) { run_case({"default", DepthFormat::Unorm24}, {"scene.spp=1", "raster.tile_width=4", "raster.tile_height=4"}); }
+TEST(SystemReference, default_spp16_tiles4x4_functional) { run_case({"default", DepthFormat::Float32}, {"scene.spp=16", "raster.tile_width=4", "raster.tile_height=4", "timing.mode=functional"}); }
+TEST(SystemReference, default_no_hiz_tiny_caches) { run_case({"default", DepthFormat::Unorm24}, {"hiz.algorithm=none", "cache.depth.size_kb=1", "cache.tile_table.size_kb=1"}); }
+TEST(SystemReference, default_spp2_tiles16x2_seed9) { run_case({"default", DepthFormat::Float32Complementary}, {"scene.spp=2", "raster.tile_width=16", "raster.tile_height=2", "scene.seed=9"}); }
