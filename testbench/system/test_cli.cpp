@@ -1,0 +1,221 @@
+// The command line as users script it (CONTRACT.md): outputs, invariance of
+// depth_buffer.hash under architecture options, timing that responds to
+// latency, and exit code 2 with one clear line for every kind of bad input.
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "testbench/system/cli_util.h"
+
+using namespace stochz_test;
+namespace fs = std::filesystem;
+
+namespace {
+CliRun run_default(const std::string& extra, const std::string& scene = "default.json") {
+    std::string out = temp_dir("run");
+    CliRun r = run_cli("run --quiet --scene " + quote(scene_path(scene)) + " --out " + out + " " + extra, out);
+    fs::remove_all(out);
+    return r;
+}
+}  // namespace
+
+TEST(Cli, RunWritesEveryContractOutput) {
+    std::string out = temp_dir("outputs");
+    CliRun r = run_cli("run --out " + out + " --images --dump triangles,samples", out);
+    ASSERT_EQ(r.rc, 0) << r.err;
+    EXPECT_NE(r.out.find("memory traffic"), std::string::npos) << r.out;  // the human summary
+    for (const char* f : {"stats.json", "depth.bin", "depth.json", "images/depth.png", "images/hiz_culled.png",
+                          "triangles.bin", "triangles.json", "samples.bin"})
+        EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
+    const auto& s = r.stats;
+    for (const char* k : {"/schema", "/scene/name", "/scene/triangles", "/scene/width", "/scene/height", "/scene/spp",
+                          "/scene/effects/motion", "/scene/effects/defocus", "/config", "/frame/simulated_ns",
+                          "/frame/wall_s", "/raster/triangles_in", "/raster/triangles_culled", "/raster/tiles_out",
+                          "/raster/samples_covered", "/hiz/algorithm", "/hiz/tiles_tested", "/hiz/tiles_culled",
+                          "/hiz/tiles_passed", "/hiz/tiles_ambiguous", "/hiz/culled_16", "/ztest/samples_tested",
+                          "/ztest/samples_passed", "/codec/name", "/codec/placement", "/codec/compress_calls",
+                          "/codec/decompress_calls", "/cache/depth/hits", "/cache/depth/misses",
+                          "/cache/depth/evictions", "/cache/hiz/hits", "/cache/hiz/misses", "/cache/hiz/evictions",
+                          "/cache/tile_table/hits", "/cache/tile_table/misses", "/cache/tile_table/evictions",
+                          "/memory/bytes/depth_read", "/memory/bytes/depth_write", "/memory/bytes/hiz_read",
+                          "/memory/bytes/hiz_write", "/memory/bytes/tile_table_read", "/memory/bytes/tile_table_write",
+                          "/memory/bytes/total", "/memory/transactions", "/depth_buffer/format", "/depth_buffer/hash"})
+        EXPECT_TRUE(s.contains(nlohmann::json::json_pointer(k))) << k;
+    EXPECT_EQ(s["schema"], 1);
+    EXPECT_EQ(s["config"]["hiz"]["algorithm"], "forward");
+    const int W = s["scene"]["width"], H = s["scene"]["height"], S = s["scene"]["spp"];
+    EXPECT_EQ(fs::file_size(out + "/depth.bin"), size_t(W) * H * S * 4);
+    EXPECT_EQ(fs::file_size(out + "/samples.bin"), size_t(W) * H * S * 20);
+    auto tj = nlohmann::json::parse(slurp(out + "/triangles.json"));
+    EXPECT_EQ(fs::file_size(out + "/triangles.bin"), size_t(tj["count"].get<size_t>()) * 128);
+    EXPECT_EQ(tj["count"], s["raster"]["triangles_in"]);
+    // Sum of the per-stream bytes is the total; the bus moved whole 64-byte transactions.
+    const auto& b = s["memory"]["bytes"];
+    uint64_t sum = b["depth_read"].get<uint64_t>() + b["depth_write"].get<uint64_t>() + b["hiz_read"].get<uint64_t>() +
+                   b["hiz_write"].get<uint64_t>() + b["tile_table_read"].get<uint64_t>() + b["tile_table_write"].get<uint64_t>();
+    EXPECT_EQ(sum, b["total"].get<uint64_t>());
+    EXPECT_EQ(s["memory"]["transactions"].get<uint64_t>() * 64, sum);
+    EXPECT_GT(s["frame"]["simulated_ns"].get<double>(), 0.0);
+    fs::remove_all(out);
+}
+
+TEST(Cli, HashIsInvariantUnderArchitectureOptions) {
+    std::set<std::string> hashes;
+    std::string base = run_default("").stats["depth_buffer"]["hash"];
+    const char* variants[] = {
+        "--set hiz.algorithm=none",
+        "--preset no_hiz",
+        "--set cache.depth.size_kb=1",
+        "--set cache.depth.size_kb=4 --set cache.depth.ways=1",
+        "--set cache.depth.size_kb=256 --set cache.depth.ways=0",
+        "--set cache.hiz.size_kb=1 --set cache.tile_table.size_kb=1",
+        "--set raster.tile_width=4 --set raster.tile_height=4",
+        "--set raster.tile_width=16 --set raster.tile_height=8",
+        "--set raster.tile_width=2 --set raster.tile_height=2",
+        "--set memory.latency_ns=0",
+        "--set memory.latency_ns=1000 --set memory.bytes_per_cycle=4",
+        "--set timing.mode=functional",
+        "--set timing.quantum_ns=10",
+        "--set ztest.tiles_in_flight=1 --set ztest.fifo_depth=1 --set raster.fifo_depth=1",
+        "--set ztest.tiles_in_flight=64 --set raster.samples_per_cycle=1",
+        "--preset paper3_raw_baseline",
+    };
+    for (const char* v : variants) {
+        CliRun r = run_default(v);
+        ASSERT_EQ(r.rc, 0) << v << ": " << r.err;
+        EXPECT_EQ(r.stats["depth_buffer"]["hash"], base) << v;
+    }
+}
+
+TEST(Cli, SimulatedTimeRespondsToMemoryLatencyAndBandwidth) {
+    auto t = [](const std::string& sets) {
+        CliRun r = run_default(sets);
+        EXPECT_EQ(r.rc, 0) << r.err;
+        return r.stats["frame"]["simulated_ns"].get<double>();
+    };
+    double fast = t("--set memory.latency_ns=10"), mid = t("--set memory.latency_ns=100"),
+           slow = t("--set memory.latency_ns=1000");
+    EXPECT_LT(fast, mid);
+    EXPECT_LT(mid, slow);
+    double wide = t("--set memory.bytes_per_cycle=64"), narrow = t("--set memory.bytes_per_cycle=2");
+    EXPECT_LT(wide, narrow);
+    EXPECT_EQ(t("--set timing.mode=functional"), 0.0);
+    // Byte counts do not depend on timing.
+    CliRun a = run_default("--set memory.latency_ns=10"), b = run_default("--set memory.latency_ns=1000");
+    EXPECT_EQ(a.stats["memory"]["bytes"], b.stats["memory"]["bytes"]);
+}
+
+TEST(Cli, HiZReducesDepthTraffic) {
+    CliRun on = run_default("", "large_terrain.json");
+    CliRun off = run_default("--set hiz.algorithm=none", "large_terrain.json");
+    ASSERT_EQ(on.rc, 0);
+    ASSERT_EQ(off.rc, 0);
+    EXPECT_GT(on.stats["hiz"]["tiles_culled"].get<uint64_t>(), 0u);
+    EXPECT_LT(on.stats["memory"]["bytes"]["depth_read"].get<uint64_t>(),
+              off.stats["memory"]["bytes"]["depth_read"].get<uint64_t>());
+    EXPECT_LT(on.stats["ztest"]["samples_tested"].get<uint64_t>(), off.stats["ztest"]["samples_tested"].get<uint64_t>());
+    EXPECT_EQ(on.stats["depth_buffer"]["hash"], off.stats["depth_buffer"]["hash"]);
+}
+
+TEST(Cli, PresetsVersionValidate) {
+    CliRun p = run_cli("presets");
+    EXPECT_EQ(p.rc, 0);
+    EXPECT_NE(p.out.find("default\t"), std::string::npos);
+    EXPECT_NE(p.out.find("no_hiz\t"), std::string::npos);
+    CliRun v = run_cli("--version");
+    EXPECT_EQ(v.rc, 0);
+    EXPECT_EQ(v.out.rfind("stochz ", 0), 0u);
+    EXPECT_TRUE(v.err.empty()) << v.err;  // no SystemC banner
+    CliRun ok = run_cli("validate --scene " + quote(scene_path("engine.json")));
+    EXPECT_EQ(ok.rc, 0) << ok.err;
+    EXPECT_NE(ok.out.find("ok:"), std::string::npos);
+}
+
+// ---- bad input: exit 2, one line naming the file and field, nothing left in --out ----
+
+namespace {
+void expect_bad(const std::string& args, const std::string& must_mention) {
+    std::string out = temp_dir("bad");
+    CliRun r = run_cli(args + " --out " + out, out);
+    EXPECT_EQ(r.rc, 2) << args << "\nstderr: " << r.err;
+    ASSERT_FALSE(r.err.empty()) << args;
+    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "more than one line: " << r.err;
+    EXPECT_NE(r.err.find(must_mention), std::string::npos) << "stderr does not name " << must_mention << ": " << r.err;
+    EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << "output left behind for " << args;
+    EXPECT_FALSE(fs::exists(out + ".partial-")) << args;
+    fs::remove_all(out);
+}
+std::string bad(const std::string& f) { return quote(std::string(STOCHZ_SOURCE_DIR) + "/testbench/data/bad/" + f); }
+}  // namespace
+
+TEST(CliBadInput, MissingFiles) {
+    expect_bad("run --scene /nonexistent/scene.json", "/nonexistent/scene.json");
+    expect_bad("run --scene /nonexistent/model.glb", "/nonexistent/model.glb");
+    expect_bad("run --config /nonexistent/cfg.json", "/nonexistent/cfg.json");
+    expect_bad("run --scene " + bad("scene_missing_gltf.json"), "scene_missing_gltf.json");
+}
+
+TEST(CliBadInput, MalformedGltf) {
+    for (const char* f : {"index_out_of_range.gltf", "wrong_type_count.gltf", "wrong_type_primitives.gltf",
+                          "missing_bin.gltf", "nan_position.gltf", "inf_position.gltf", "node_cycle.gltf",
+                          "truncated.glb", "not_json.gltf", "bufferview_exceeds_buffer.gltf", "position_vec2.gltf",
+                          "negative_index.gltf", "glb_bin_too_short.glb"})
+        expect_bad("run --scene " + bad(f), f);
+}
+
+TEST(CliBadInput, MalformedGltfFromDebianTestModels) {
+    // Real broken files shipped by assimp-testmodels (installed by scripts/install-deps.sh).
+    const std::string d = "/usr/share/assimp/models/glTF2/";
+    if (!fs::exists(d)) GTEST_SKIP() << "assimp-testmodels not installed";
+    for (const char* f : {"IndexOutOfRange/IndexOutOfRange.gltf", "MissingBin/BoxTextured.gltf",
+                          "wrongTypes/badArray.gltf", "wrongTypes/badNumber.gltf",
+                          "BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", "RecursiveNodes/RecursiveNodes.gltf"}) {
+        std::string p = d + f;
+        expect_bad("run --scene " + quote(p), fs::path(p).filename().string());
+    }
+}
+
+TEST(CliBadInput, MalformedSceneJson) {
+    for (const char* f : {"scene_unknown_key.json", "scene_width_zero.json", "scene_bad_compare.json",
+                          "scene_not_json.json", "scene_width_string.json", "scene_camera_znear_zero.json"})
+        expect_bad("run --scene " + bad(f), f);
+}
+
+TEST(CliBadInput, BadConfigValues) {
+    expect_bad("run --set hiz.algorithm=bogus", "hiz.algorithm");
+    expect_bad("run --set hiz.algorithm=zmask", "not implemented");  // a real value not built yet
+    expect_bad("run --set codec.name=aham11", "codec.name");
+    expect_bad("run --set timing.mode=at", "timing.mode");
+    expect_bad("run --set cache.depth.size_kb=0", "cache.depth.size_kb");
+    expect_bad("run --set cache.depth.size_kb=-4", "cache.depth.size_kb");
+    expect_bad("run --set cache.depth.size_kb=big", "cache.depth.size_kb");
+    expect_bad("run --set memory.latency_ns=-1", "memory.latency_ns");
+    expect_bad("run --set memory.bytes_per_cycle=0", "memory.bytes_per_cycle");
+    expect_bad("run --set raster.tile_width=3", "raster.tile_width");
+    expect_bad("run --set raster.tile_width=64 --set raster.tile_height=64", "raster.tile_width");
+    expect_bad("run --set scene.spp=3", "scene.spp");
+    expect_bad("run --set scene.spp=32", "scene.spp");
+    expect_bad("run --set depth.format=d32", "depth.format");
+    expect_bad("run --set timing.quantum_ns=0", "timing.quantum_ns");
+    expect_bad("run --set cache.depth.ways=3", "cache.depth.ways");
+}
+
+TEST(CliBadInput, UnknownPathsAndOptions) {
+    expect_bad("run --set hiz.algoritm=forward", "hiz.algoritm");
+    expect_bad("run --set cache.l2.size_kb=4", "cache.l2");
+    expect_bad("run --set nothing", "nothing");
+    expect_bad("run --set cache=4", "cache");
+    expect_bad("run --preset paper9", "paper9");
+    expect_bad("run --frobnicate", "--frobnicate");
+    expect_bad("run --dump everything", "--dump");
+    expect_bad("frobnicate", "frobnicate");
+    std::string cfg = temp_dir("cfg") + ".json";
+    { std::ofstream(cfg) << R"({"hiz": {"algorithm": "forward"}, "cache": {"depth": {"size_kb": 8, "colour": 1}}})"; }
+    expect_bad("run --config " + cfg, "cache.depth.colour");
+    { std::ofstream(cfg) << R"({"hiz": {"algorithm": 5}})"; }
+    expect_bad("run --config " + cfg, "hiz.algorithm");
+    { std::ofstream(cfg) << R"({"hiz": )"; }
+    expect_bad("run --config " + cfg, cfg);
+    fs::remove(cfg);
+}
