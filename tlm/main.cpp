@@ -9,6 +9,11 @@
 
 int sc_main(int argc, char** argv) { return stochz::cli_main(argc, argv); }
 
+#if defined(__SANITIZE_ADDRESS__)
+// LeakSanitizer cannot follow SystemC's coroutine stacks and crashes at exit.
+extern "C" const char* __asan_default_options() { return "detect_leaks=0"; }
+#endif
+
 int main(int argc, char** argv) {
     ::setenv("SC_COPYRIGHT_MESSAGE", "DISABLE", 0);
     return sc_core::sc_elab_and_sim(argc, argv);

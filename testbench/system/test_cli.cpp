@@ -100,6 +100,8 @@ TEST(Cli, SimulatedTimeRespondsToMemoryLatencyAndBandwidth) {
     double wide = t("--set memory.bytes_per_cycle=64"), narrow = t("--set memory.bytes_per_cycle=2");
     EXPECT_LT(wide, narrow);
     EXPECT_EQ(t("--set timing.mode=functional"), 0.0);
+    // Requests never reach back before the global time, so the quantum changes wall time only.
+    EXPECT_EQ(t("--set timing.quantum_ns=10"), t("--set timing.quantum_ns=100000"));
     // Byte counts do not depend on timing.
     CliRun a = run_default("--set memory.latency_ns=10"), b = run_default("--set memory.latency_ns=1000");
     EXPECT_EQ(a.stats["memory"]["bytes"], b.stats["memory"]["bytes"]);
