@@ -1,6 +1,7 @@
 #include "tlm/cache_block.h"
 
 #include <cstring>
+#include <stdexcept>
 
 #include "rtl_models/codec.h"
 
@@ -8,29 +9,37 @@ namespace stochz {
 
 using namespace sc_core;
 
-CacheBlock::CacheBlock(sc_module_name name, const CacheConfig& cfg, double clock_mhz, bool timed)
+CacheBlock::CacheBlock(sc_module_name name, const CacheConfig& cfg, double clock_mhz, bool timed,
+                       uint32_t transaction_bytes)
     : sc_module(name), target("target"), to_memory("to_memory"),
-      model_(uint64_t(cfg.size_kb) * 1024, kLineBytes, cfg.ways),
-      hit_time_(cycles(cfg.hit_cycles, clock_mhz)), port_slot_(cycles(1, clock_mhz)), timed_(timed) {
+      model_(uint64_t(cfg.size_kb) * 1024, cfg.line_bytes, cfg.ways),
+      hit_time_(cycles(cfg.hit_cycles, clock_mhz)), port_slot_(cycles(1, clock_mhz)), timed_(timed),
+      transaction_bytes_(transaction_bytes) {
+    if (cfg.line_bytes % transaction_bytes || cfg.line_bytes < kLineBytes)
+        throw std::invalid_argument("cache line not a multiple of the bus transaction");
     target.register_b_transport(this, &CacheBlock::b_transport);
     target.register_transport_dbg(this, &CacheBlock::transport_dbg);
 }
 
 sc_time CacheBlock::memory_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at) {
-    mem_gp_.set_command(cmd);
-    mem_gp_.set_address(addr);
-    mem_gp_.set_data_ptr(data);
-    mem_gp_.set_data_length(kLineBytes);
-    mem_gp_.set_streaming_width(kLineBytes);
-    mem_gp_.set_byte_enable_ptr(nullptr);
-    mem_gp_.set_dmi_allowed(false);
-    mem_gp_.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
-    sc_time now = sc_time_stamp();
-    sc_time d = timed_ ? at - now : SC_ZERO_TIME;
-    to_memory->b_transport(mem_gp_, d);
-    if (mem_gp_.is_response_error())
-        SC_REPORT_FATAL(name(), ("memory error: " + mem_gp_.get_response_string()).c_str());
-    return now + d;
+    const sc_time now = sc_time_stamp();
+    sc_time done = at;
+    for (uint32_t off = 0; off < model_.line_bytes(); off += transaction_bytes_) {
+        mem_gp_.set_command(cmd);
+        mem_gp_.set_address(addr + off);
+        mem_gp_.set_data_ptr(data + off);
+        mem_gp_.set_data_length(transaction_bytes_);
+        mem_gp_.set_streaming_width(transaction_bytes_);
+        mem_gp_.set_byte_enable_ptr(nullptr);
+        mem_gp_.set_dmi_allowed(false);
+        mem_gp_.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+        sc_time d = timed_ ? at - now : SC_ZERO_TIME;
+        to_memory->b_transport(mem_gp_, d);
+        if (mem_gp_.is_response_error())
+            SC_REPORT_FATAL(name(), ("memory error: " + mem_gp_.get_response_string()).c_str());
+        done = max_t(done, now + d);
+    }
+    return timed_ ? done : now;
 }
 
 void CacheBlock::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
@@ -58,14 +67,17 @@ void CacheBlock::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
                 wb_done = memory_access(tlm::TLM_WRITE_COMMAND, v.addr, model_.data(slot), t);
             }
         }
-        if (gp.is_read()) t = memory_access(tlm::TLM_READ_COMMAND, addr, model_.data(slot), t);
+        // A read needs the line; so does a write that covers only part of it.
+        if (gp.is_read() || model_.line_bytes() > kLineBytes)
+            t = memory_access(tlm::TLM_READ_COMMAND, model_.line_addr(addr), model_.data(slot), t);
         (void)wb_done;
         model_.fill(slot, addr, false);
     }
+    uint8_t* sector = model_.data(slot) + (addr - model_.line_addr(addr));
     if (gp.is_read()) {
-        std::memcpy(gp.get_data_ptr(), model_.data(slot), kLineBytes);
+        std::memcpy(gp.get_data_ptr(), sector, kLineBytes);
     } else {
-        std::memcpy(model_.data(slot), gp.get_data_ptr(), kLineBytes);
+        std::memcpy(sector, gp.get_data_ptr(), kLineBytes);
         model_.mark_dirty(slot);
     }
     gp.set_response_status(tlm::TLM_OK_RESPONSE);
@@ -77,7 +89,7 @@ unsigned int CacheBlock::transport_dbg(tlm::tlm_generic_payload& gp) {
     CacheModel::Slot slot;
     uint64_t a = gp.get_address();
     if (gp.is_read() && gp.get_data_length() == kLineBytes && !(a % kLineBytes) && model_.lookup(a, slot)) {
-        std::memcpy(gp.get_data_ptr(), model_.data(slot), kLineBytes);
+        std::memcpy(gp.get_data_ptr(), model_.data(slot) + (a - model_.line_addr(a)), kLineBytes);
         return kLineBytes;
     }
     return to_memory->transport_dbg(gp);

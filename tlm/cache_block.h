@@ -1,10 +1,13 @@
 // A write-back cache as a TLM block: the depth cache, the HiZ cache and the
-// tile-table cache are instances. Line-granular generic payloads (64 B,
-// aligned) come in on `target`; misses and evictions go out on `to_memory`.
+// tile-table cache are instances. Clients send 64-byte sector accesses
+// (aligned generic payloads) on `target`; lines are `line_bytes` (64, 128 or
+// 256); misses and evictions go out on `to_memory` as transactions of
+// `transaction_bytes` (a line takes line_bytes / transaction_bytes of them).
 //   read  hit: port slot + hit_cycles; miss: write back the LRU victim if
 //         dirty, fetch the line, then hit_cycles.
-//   write of a whole line: allocates without fetching (the writer owns the
-//         whole line, as after a fast clear or a full-line update).
+//   write of a whole line (64-byte lines): allocates without fetching (the
+//         writer owns the line, as after a fast clear or a full-line update);
+//         with longer lines a write miss fetches the rest of the line.
 // The port is booked by time slot (one access a cycle).
 #pragma once
 #include <string>
@@ -26,7 +29,8 @@ public:
     tlm_utils::simple_target_socket<CacheBlock> target;
     tlm_utils::simple_initiator_socket<CacheBlock> to_memory;
 
-    CacheBlock(sc_core::sc_module_name name, const CacheConfig& cfg, double clock_mhz, bool timed);
+    CacheBlock(sc_core::sc_module_name name, const CacheConfig& cfg, double clock_mhz, bool timed,
+               uint32_t transaction_bytes = 64);
 
     // Writes every dirty line back, starting at `at`; returns when the last
     // write was accepted. Lines stay valid (clean).
@@ -42,13 +46,15 @@ public:
 private:
     void b_transport(tlm::tlm_generic_payload& gp, sc_time& delay);
     unsigned int transport_dbg(tlm::tlm_generic_payload& gp);
-    // Memory transaction at absolute time `at`; returns its completion time.
+    // A whole line to or from memory at absolute time `at` (line_bytes /
+    // transaction_bytes transactions); returns the last one's completion time.
     sc_time memory_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at);
 
     CacheModel model_;
     sc_time hit_time_, port_slot_;
     bool timed_;
     SlotCalendar port_;
+    uint32_t transaction_bytes_;
     uint64_t hits_ = 0, misses_ = 0, evictions_ = 0, writebacks_ = 0;
     tlm::tlm_generic_payload mem_gp_;
 };

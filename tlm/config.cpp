@@ -14,7 +14,8 @@ using nlohmann::json;
 json default_config_json() {
     Config c;
     auto cache = [](const CacheConfig& k) {
-        return json{{"size_kb", k.size_kb}, {"ways", k.ways}, {"hit_cycles", k.hit_cycles}};
+        return json{{"size_kb", k.size_kb}, {"ways", k.ways}, {"hit_cycles", k.hit_cycles},
+                    {"line_bytes", k.line_bytes}};
     };
     return json{
         {"hiz", {{"algorithm", c.hiz.algorithm}, {"latency_cycles", c.hiz.latency_cycles}}},
@@ -186,7 +187,10 @@ Config parse_config(const json& cfg, const std::string& file) {
         k.size_kb = uint32_t(r.u(p + ".size_kb", 1, 1u << 20));
         k.ways = uint32_t(r.u(p + ".ways", 0, 64));
         k.hit_cycles = uint32_t(r.u(p + ".hit_cycles", 0, 1000));
-        uint64_t lines = uint64_t(k.size_kb) * 1024 / kLineBytes;
+        k.line_bytes = uint32_t(r.u(p + ".line_bytes", 64, 256));
+        if (k.line_bytes != 64 && k.line_bytes != 128 && k.line_bytes != 256)
+            throw input_error(file, p + ".line_bytes", "must be 64, 128 or 256");
+        uint64_t lines = uint64_t(k.size_kb) * 1024 / k.line_bytes;
         if (k.ways && lines % k.ways)
             throw input_error(file, p + ".ways", "cache of " + std::to_string(lines) +
                                                      " lines is not a multiple of " +
@@ -198,7 +202,9 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.memory.latency_ns = r.f("memory.latency_ns", 0.0, 1e6);
     c.memory.bytes_per_cycle = uint32_t(r.u("memory.bytes_per_cycle", 1, 4096));
     c.memory.clock_mhz = r.f("memory.clock_mhz", 0.0, 1e5, true);
-    c.memory.transaction_bytes = uint32_t(r.u("memory.transaction_bytes", 64, 64));
+    c.memory.transaction_bytes = uint32_t(r.u("memory.transaction_bytes", 16, 64));
+    if (c.memory.transaction_bytes != 16 && c.memory.transaction_bytes != 32 && c.memory.transaction_bytes != 64)
+        throw input_error(file, "memory.transaction_bytes", "must be 16, 32 or 64");
     c.timing.mode = r.s("timing.mode", {"functional", "lt", "at"}, {"functional", "lt"});
     c.timing.quantum_ns = r.f("timing.quantum_ns", 0.0, 1e9, true);
     c.timing.clock_mhz = r.f("timing.clock_mhz", 0.0, 1e5, true);

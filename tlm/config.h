@@ -17,6 +17,7 @@ struct CacheConfig {
     uint32_t size_kb = 32;
     uint32_t ways = 4;        // 0: fully associative
     uint32_t hit_cycles = 2;
+    uint32_t line_bytes = 64; // 64, 128 or 256; clients access 64-byte sectors
 };
 
 struct Config {
@@ -30,7 +31,7 @@ struct Config {
         uint32_t compress_cycles = 4, decompress_cycles = 2;
     } codec;
     struct Caches {
-        CacheConfig depth{32, 4, 2}, hiz{16, 4, 1}, tile_table{4, 4, 1};
+        CacheConfig depth{32, 4, 2, 64}, hiz{16, 4, 1, 64}, tile_table{4, 4, 1, 64};
     } cache;
     struct Memory {
         double latency_ns = 100.0;

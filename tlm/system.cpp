@@ -61,9 +61,10 @@ struct Top : sc_module {
           bus("bus", map, cfg.memory.transaction_bytes, cfg.memory.bytes_per_cycle, cfg.memory.clock_mhz,
               cfg.timed()),
           codec("codec", cfg.codec),
-          depth_cache("depth_cache", cfg.cache.depth, cfg.timing.clock_mhz, cfg.timed()),
-          hiz_cache("hiz_cache", cfg.cache.hiz, cfg.timing.clock_mhz, cfg.timed()),
-          tile_table_cache("tile_table_cache", cfg.cache.tile_table, cfg.timing.clock_mhz, cfg.timed()),
+          depth_cache("depth_cache", cfg.cache.depth, cfg.timing.clock_mhz, cfg.timed(), cfg.memory.transaction_bytes),
+          hiz_cache("hiz_cache", cfg.cache.hiz, cfg.timing.clock_mhz, cfg.timed(), cfg.memory.transaction_bytes),
+          tile_table_cache("tile_table_cache", cfg.cache.tile_table, cfg.timing.clock_mhz, cfg.timed(),
+                           cfg.memory.transaction_bytes),
           depth_unit("depth_unit", cfg, map, pattern, geo), hiz("hiz", cfg, map),
           raster("rasterizer", cfg, pattern, geo), frontend("frontend", scene, cfg) {
         frontend.triangles_out.bind(raster.triangles_in);

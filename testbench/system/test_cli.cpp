@@ -72,6 +72,9 @@ TEST(Cli, HashIsInvariantUnderArchitectureOptions) {
         "--set raster.tile_width=4 --set raster.tile_height=4",
         "--set raster.tile_width=16 --set raster.tile_height=8",
         "--set raster.tile_width=2 --set raster.tile_height=2",
+        "--set cache.depth.line_bytes=128",
+        "--set cache.depth.line_bytes=256 --set cache.hiz.line_bytes=128 --set memory.transaction_bytes=32",
+        "--set memory.transaction_bytes=16",
         "--set memory.latency_ns=0",
         "--set memory.latency_ns=1000 --set memory.bytes_per_cycle=4",
         "--set timing.mode=functional",
@@ -201,6 +204,8 @@ TEST(CliBadInput, BadConfigValues) {
     expect_bad("run --set depth.format=d32", "depth.format");
     expect_bad("run --set timing.quantum_ns=0", "timing.quantum_ns");
     expect_bad("run --set cache.depth.ways=3", "cache.depth.ways");
+    expect_bad("run --set cache.depth.line_bytes=96", "cache.depth.line_bytes");
+    expect_bad("run --set memory.transaction_bytes=48", "memory.transaction_bytes");
 }
 
 TEST(CliBadInput, UnknownPathsAndOptions) {

@@ -79,8 +79,9 @@ void run_case(const Case& c, std::vector<std::string> sets = {}) {
     EXPECT_EQ(bad_pass, 0u) << "tiles passed although a covered sample fails";
     EXPECT_GT(ref.samples_written, 0u);
     // ClearCoatTest is a row of spheres with little occlusion: FORWARD culls nothing there.
-    if (cfg.hiz.algorithm != "none" && std::string(c.scene) != "clearcoat")
+    if (cfg.hiz.algorithm != "none" && std::string(c.scene) != "clearcoat") {
         EXPECT_GT(culled_samples, 0u) << "HiZ culled nothing: checker vacuous";
+    }
     EXPECT_LE(ref.max_err_lsb, err_bound(c.format));
     // Final coarse buffer bounds the final depth of every tile.
     if (cfg.hiz.algorithm != "none")
