@@ -6,7 +6,8 @@ DepthTestResult depth_test_tile(const TriangleSetup& s, const TileCoverage& cov,
                                 const SamplePattern& pat, const TileGeometry& geo, DepthFormat fmt,
                                 bool skip_compare, uint32_t* words) {
     DepthTestResult r;
-    const int spp = geo.spp;
+    const int spp = geo.n();
+    const uint8_t* mem = &geo.members[cov.group * spp];
     const int tx0 = cov.tile_x * geo.tile_w, ty0 = cov.tile_y * geo.tile_h;
     const int n = geo.samples_per_tile();
     const CompareFunc f = s.state.compare;
@@ -16,7 +17,7 @@ DepthTestResult depth_test_tile(const TriangleSetup& s, const TileCoverage& cov,
             int b = __builtin_ctzll(bits);
             bits &= bits - 1;
             int idx = wi * 64 + b;
-            int pix = idx / spp, i = idx % spp;
+            int pix = idx / spp, i = mem[idx % spp];
             int px = tx0 + pix % geo.tile_w, py = ty0 + pix / geo.tile_w;
             uint32_t w = sample_depth_word(s.plane, pat, fmt, px, py, i);
             ++r.tested;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace stochz {
 
@@ -80,12 +81,30 @@ SetupResult setup_triangle(const ClipTriangle& tri, const TileGeometry& geo, Dep
     return SetupResult::Ok;
 }
 
+void TileGeometry::init_groups(const SamplePattern& pat) {
+    const int nn = n();
+    if (spp % nn || nn < 1) throw std::invalid_argument("tile samples must divide spp");
+    // Rank of each sample by its stratum in the split dimension.
+    int order[16];
+    for (int s = 0; s < spp; ++s) order[s] = s;
+    if (groups() > 1) {
+        auto key = [&](int s) { return split == TileSplit::Time ? pat.time_stratum(s) : pat.lens_cell(s); };
+        std::sort(order, order + spp, [&](int a, int b) { return key(a) < key(b); });
+    }
+    for (int i = 0; i < spp; ++i) {
+        members[i] = uint8_t(order[i]);
+        position[order[i]] = uint8_t(i);
+    }
+}
+
 bool rasterize_tile(const TriangleSetup& s, const SamplePattern& pat, const TileGeometry& geo,
-                    DepthFormat fmt, int tile_x, int tile_y, TileCoverage& out) {
-    const int spp = geo.spp;
+                    DepthFormat fmt, int tile_x, int tile_y, TileCoverage& out, int group) {
+    const int spp = geo.n();  // samples of each pixel in this tile
     const int n = geo.samples_per_tile();
+    const uint8_t* mem = &geo.members[group * spp];
     out.tile_x = tile_x;
     out.tile_y = tile_y;
+    out.group = group;
     out.mask.clear(n);
     int tx0 = tile_x * geo.tile_w, ty0 = tile_y * geo.tile_h;
     int x0 = std::max(tx0, s.px0), x1 = std::min(tx0 + geo.tile_w - 1, s.px1);
@@ -96,7 +115,7 @@ bool rasterize_tile(const TriangleSetup& s, const SamplePattern& pat, const Tile
         int64_t off[3][16];
         for (int k = 0; k < 3; ++k)
             for (int i = 0; i < spp; ++i)
-                off[k][i] = s.a[k] * pat.sub_x(i) + s.b[k] * pat.sub_y(i);
+                off[k][i] = s.a[k] * pat.sub_x(mem[i]) + s.b[k] * pat.sub_y(mem[i]);
         for (int py = y0; py <= y1; ++py) {
             int64_t Yp = int64_t(py) * kSubpixelScale;
             for (int px = x0; px <= x1; ++px) {
@@ -109,7 +128,7 @@ bool rasterize_tile(const TriangleSetup& s, const SamplePattern& pat, const Tile
                     if ((e0 + off[0][i]) >= 0 && (e1 + off[1][i]) >= 0 && (e2 + off[2][i]) >= 0) {
                         out.mask.set(base + i);
                         ++covered;
-                        int64_t X = Xp + pat.sub_x(i), Y = Yp + pat.sub_y(i);
+                        int64_t X = Xp + pat.sub_x(mem[i]), Y = Yp + pat.sub_y(mem[i]);
                         minX = std::min(minX, X); maxX = std::max(maxX, X);
                         minY = std::min(minY, Y); maxY = std::max(maxY, Y);
                     }

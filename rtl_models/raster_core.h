@@ -15,17 +15,37 @@ namespace stochz {
 
 constexpr int kMaxTileSamples = 4096;
 
-// A tile is tile_w x tile_h pixels x spp samples; samples within a tile are
-// ordered pixel row-major, then sample index (the depth.bin order inside a tile).
+enum class TileSplit : uint8_t { Time = 0, Lens = 1 };
+
+// A tile is tile_w x tile_h pixels x n samples (Paper III Fig. 1). With
+// n = spp (the default) a tile holds all of its pixels' samples; with n < spp
+// a pixel's samples are split into spp / n groups by time stratum or by lens
+// region, each group a tile of its own. Inside a tile, samples are ordered
+// pixel row-major, then slot (member(g, slot) is the sample index). Tile
+// index = (g * tiles_y + ty) * tiles_x + tx.
 struct TileGeometry {
     int width = 0, height = 0;   // frame, pixels
     int tile_w = 8, tile_h = 8;  // pixels
     int spp = 4;
+    int tile_samples = 0;        // n; 0 = spp
+    TileSplit split = TileSplit::Time;
+    uint8_t members[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};  // group-major
+    uint8_t position[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};  // inverse
+
+    int n() const { return tile_samples ? tile_samples : spp; }
+    int groups() const { return spp / n(); }
     int tiles_x() const { return (width + tile_w - 1) / tile_w; }
     int tiles_y() const { return (height + tile_h - 1) / tile_h; }
-    int tile_count() const { return tiles_x() * tiles_y(); }
-    int samples_per_tile() const { return tile_w * tile_h * spp; }
+    int screen_tiles() const { return tiles_x() * tiles_y(); }
+    int tile_count() const { return screen_tiles() * groups(); }
+    int samples_per_tile() const { return tile_w * tile_h * n(); }
     int tile_bytes() const { return samples_per_tile() * 4; }
+    int tile_index(int tx, int ty, int g) const { return (g * tiles_y() + ty) * tiles_x() + tx; }
+    int member(int g, int slot) const { return members[g * n() + slot]; }
+    int group_of(int s) const { return position[s] / n(); }
+    int slot_of(int s) const { return position[s] % n(); }
+    // Fills members/position from the pattern's strata (identity when n = spp).
+    void init_groups(const SamplePattern& pat);
 };
 
 enum class SetupResult { Ok, Degenerate, Culled, OutsideScreen, NotStatic };
@@ -52,16 +72,16 @@ struct SampleMask {
 };
 
 struct TileCoverage {
-    int tile_x = 0, tile_y = 0;
+    int tile_x = 0, tile_y = 0, group = 0;
     int covered = 0;                 // samples covered
     bool full = false;               // every sample of the tile covered
     SampleMask mask;
     uint32_t zmin_key = 0, zmax_key = 0;  // exact bounds of the covered samples' order keys
 };
 
-// Coverage of one tile. Returns false if no sample is covered.
+// Coverage of one tile (sample group g). Returns false if no sample is covered.
 bool rasterize_tile(const TriangleSetup& s, const SamplePattern& pat, const TileGeometry& geo,
-                    DepthFormat fmt, int tile_x, int tile_y, TileCoverage& out);
+                    DepthFormat fmt, int tile_x, int tile_y, TileCoverage& out, int group = 0);
 
 // Sample position in pixels (float, exact) of sample i in pixel (px, py).
 inline float sample_x(const SamplePattern& pat, int px, int i) {

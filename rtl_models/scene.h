@@ -22,22 +22,44 @@ struct Mesh {
     size_t triangle_count() const { return indices.size() / 3; }
 };
 
+// Thin lens (thesis Eq. 10-12). A pinhole camera has aperture_radius 0.
+struct Lens {
+    double aperture_radius = 0.0;  // world units (focal_length / (2 f-number))
+    double focus_distance = 0.0;   // view-space distance of the plane in focus; > 0 when aperture > 0
+    double aspect = 1.0;           // vertical / horizontal lens radius
+    bool defocus() const { return aperture_radius > 0.0; }
+};
+
 // A camera in the Direct3D clip convention of CONTRACT.md: visible when
 // 0 <= z <= w, d = z/w. proj is built by make_perspective_d3d below.
+// `view` is the pose at shutter open, `view_close` at shutter close (equal
+// for a still camera); proj and the lens stay fixed over the shutter.
 struct Camera {
     glm::dmat4 view{1.0};
     glm::dmat4 proj{1.0};
     double znear = 0.1;
     double zfar = 0.0;  // 0 = infinite far plane
     double yfov_rad = 0.8;
+    glm::dmat4 view_close{1.0};
+    bool moving = false;  // view_close != view
+    Lens lens;
 };
 
 // One draw call: a mesh instance with its world matrix and render state.
+// Motion over the shutter: `model` / `mesh` hold the state at shutter open,
+// `model_close` / `mesh_close` at shutter close. mesh_close (same vertex
+// count, same indices) carries per-vertex motion (skins, morph targets,
+// deformers); null means the open positions. Linear clip-space motion in
+// between (CONTRACT.md).
 struct Draw {
     std::shared_ptr<const Mesh> mesh;
     glm::dmat4 model{1.0};
     RenderState state;
     std::string name;
+    glm::dmat4 model_close{1.0};
+    bool rigid_motion = false;                 // model_close != model
+    std::shared_ptr<const Mesh> mesh_close;    // per-vertex motion, or null
+    bool moving() const { return rigid_motion || mesh_close != nullptr; }
 };
 
 struct Scene {
@@ -47,6 +69,15 @@ struct Scene {
     int height = 360;
     Camera camera;
     std::vector<Draw> draws;  // API order
+    double shutter_open = 0.0, shutter_close = 0.0;  // animation time (s) the shutter spans
+
+    bool has_motion() const {
+        if (camera.moving) return true;
+        for (const auto& d : draws)
+            if (d.moving()) return true;
+        return false;
+    }
+    bool has_defocus() const { return camera.lens.defocus(); }
 
     size_t triangle_count() const {
         size_t n = 0;

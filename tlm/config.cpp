@@ -36,6 +36,8 @@ json default_config_json() {
         {"raster",
          {{"tile_width", c.raster.tile_width},
           {"tile_height", c.raster.tile_height},
+          {"tile_samples", c.raster.tile_samples},
+          {"tile_split", c.raster.tile_split},
           {"samples_per_cycle", c.raster.samples_per_cycle},
           {"setup_cycles", c.raster.setup_cycles},
           {"fifo_depth", c.raster.fifo_depth}}},
@@ -212,6 +214,8 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.raster.tile_height = uint32_t(r.u("raster.tile_height", 1, 64));
     if (!pow2(c.raster.tile_width)) throw input_error(file, "raster.tile_width", "must be a power of two");
     if (!pow2(c.raster.tile_height)) throw input_error(file, "raster.tile_height", "must be a power of two");
+    c.raster.tile_samples = uint32_t(r.u("raster.tile_samples", 0, 16));
+    c.raster.tile_split = r.s("raster.tile_split", {"time", "lens"}, {"time", "lens"});
     c.raster.samples_per_cycle = uint32_t(r.u("raster.samples_per_cycle", 1, 4096));
     c.raster.setup_cycles = uint32_t(r.u("raster.setup_cycles", 0, 10000));
     c.raster.fifo_depth = uint32_t(r.u("raster.fifo_depth", 1, 4096));
@@ -229,7 +233,10 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.scene.seed = r.u("scene.seed", 0, (uint64_t(1) << 53));
     c.scene.width = uint32_t(r.u("scene.width", 0, 16384));
     c.scene.height = uint32_t(r.u("scene.height", 0, 16384));
-    uint64_t tile_samples = uint64_t(c.raster.tile_width) * c.raster.tile_height * c.scene.spp;
+    if (c.raster.tile_samples && (!pow2(c.raster.tile_samples) || c.raster.tile_samples > c.scene.spp))
+        throw input_error(file, "raster.tile_samples",
+                          "must be 0 (all samples) or a power of two dividing scene.spp = " + std::to_string(c.scene.spp));
+    uint64_t tile_samples = uint64_t(c.raster.tile_width) * c.raster.tile_height * c.tile_samples();
     if (tile_samples > 4096)
         throw input_error(file, "raster.tile_width",
                           "tile of " + std::to_string(tile_samples) + " samples exceeds 4096");

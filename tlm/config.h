@@ -46,6 +46,8 @@ struct Config {
     } timing;
     struct Raster {
         uint32_t tile_width = 8, tile_height = 8;
+        uint32_t tile_samples = 0;         // n samples a pixel in a tile; 0 = spp
+        std::string tile_split = "time";   // how n < spp splits a pixel's samples: time | lens
         uint32_t samples_per_cycle = 16;
         uint32_t setup_cycles = 2;
         uint32_t fifo_depth = 8;
@@ -68,6 +70,7 @@ struct Config {
     } scene;
 
     bool timed() const { return timing.mode != "functional"; }
+    uint32_t tile_samples() const { return raster.tile_samples ? raster.tile_samples : scene.spp; }
 };
 
 // Defaults as JSON (the schema: every valid key with its type).

@@ -12,7 +12,7 @@ HizUnit::HizUnit(sc_module_name name, const Config& cfg, const MemoryMap& map)
     : sc_module(name), tiles_in("tiles_in"), tiles_out("tiles_out"), feedback_in("feedback_in"),
       to_cache("to_cache"), enabled_(cfg.hiz.algorithm != "none"), timed_(cfg.timed()),
       format_(cfg.depth.format),
-      samples_per_tile_(cfg.raster.tile_width * cfg.raster.tile_height * cfg.scene.spp), map_(map),
+      samples_per_tile_(cfg.raster.tile_width * cfg.raster.tile_height * cfg.tile_samples()), map_(map),
       latency_(cycles(cfg.hiz.latency_cycles, cfg.timing.clock_mhz)),
       pipe_(cfg.raster.fifo_depth, cfg.hiz.latency_cycles + 1, cycles(1, cfg.timing.clock_mhz)) {
     culls_per_tile_.assign(map.tile_count, 0);

@@ -38,23 +38,24 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
         const int tx0 = setup_.px0 / geo_.tile_w, tx1 = setup_.px1 / geo_.tile_w;
         const int ty0 = setup_.py0 / geo_.tile_h, ty1 = setup_.py1 / geo_.tile_h;
         for (int ty = ty0; ty <= ty1; ++ty)
-            for (int tx = tx0; tx <= tx1; ++tx) {
+            for (int tx = tx0; tx <= tx1; ++tx)
+            for (int g = 0; g < geo_.groups(); ++g) {
                 ++tiles_visited_;
                 if (timed_) {
                     // Coverage tests of the bbox part inside this tile.
                     int w = std::min(setup_.px1, (tx + 1) * geo_.tile_w - 1) - std::max(setup_.px0, tx * geo_.tile_w) + 1;
                     int h = std::min(setup_.py1, (ty + 1) * geo_.tile_h - 1) - std::max(setup_.py0, ty * geo_.tile_h) + 1;
-                    uint64_t tests = uint64_t(w) * h * geo_.spp;
+                    uint64_t tests = uint64_t(w) * h * geo_.n();
                     t += cycles(double((tests + samples_per_cycle_ - 1) / samples_per_cycle_), clock_mhz_);
                 }
-                if (!rasterize_tile(setup_, pattern_, geo_, format_, tx, ty, cov_)) continue;
+                if (!rasterize_tile(setup_, pattern_, geo_, format_, tx, ty, cov_, g)) continue;
                 any = true;
                 ++tiles_out_;
                 samples_covered_ += uint64_t(cov_.covered);
                 TileTxn tile;
                 tile.setup = &setup_;
                 tile.cov = &cov_;
-                tile.tile_index = uint32_t(ty * geo_.tiles_x() + tx);
+                tile.tile_index = uint32_t(geo_.tile_index(tx, ty, g));
                 tile.triangle_id = txn.id;
                 sc_time d = timed_ ? t - now : SC_ZERO_TIME;
                 tiles_out.send(tile, d);

@@ -114,6 +114,9 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     geo.tile_w = int(cfg.raster.tile_width);
     geo.tile_h = int(cfg.raster.tile_height);
     geo.spp = int(cfg.scene.spp);
+    geo.tile_samples = int(cfg.raster.tile_samples);
+    geo.split = cfg.raster.tile_split == "lens" ? TileSplit::Lens : TileSplit::Time;
+    geo.init_groups(SamplePattern(geo.spp, cfg.scene.seed));
 
     FrameResult r;
     r.width = geo.width;
@@ -133,9 +136,11 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     r.depth.assign(size_t(geo.width) * geo.height * geo.spp, 0);
     std::vector<uint32_t> words(static_cast<size_t>(n));
     uint64_t tiles_clear = 0, bad_headers = 0;
+    const int tn = geo.n();
+    for (int g = 0; g < geo.groups(); ++g)
     for (int ty = 0; ty < geo.tiles_y(); ++ty)
         for (int tx = 0; tx < geo.tiles_x(); ++tx) {
-            uint64_t ti = uint64_t(ty) * geo.tiles_x() + tx;
+            uint64_t ti = uint64_t(geo.tile_index(tx, ty, g));
             uint32_t hw;
             std::memcpy(&hw, mem + top->map.header_addr(ti), 4);
             TileHeader h = TileHeader::unpack(hw);
@@ -154,8 +159,9 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
                 for (int lx = 0; lx < geo.tile_w; ++lx) {
                     int px = tx * geo.tile_w + lx;
                     if (px >= geo.width) break;
-                    std::memcpy(&r.depth[(size_t(py) * geo.width + px) * geo.spp],
-                                &words[size_t(ly * geo.tile_w + lx) * geo.spp], size_t(geo.spp) * 4);
+                    for (int j = 0; j < tn; ++j)
+                        r.depth[(size_t(py) * geo.width + px) * geo.spp + geo.member(g, j)] =
+                            words[size_t(ly * geo.tile_w + lx) * tn + j];
                 }
             }
         }
@@ -167,7 +173,11 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
         std::memcpy(&r.coarse[i].zmax_key, mem + top->map.hiz_addr(i) + 4, 4);
     }
 
-    r.hiz_culls_per_tile = top->hiz.culls_per_tile();
+    // Culls per screen tile, summed over sample groups.
+    r.hiz_culls_per_tile.assign(size_t(geo.screen_tiles()), 0);
+    for (size_t i = 0; i < top->hiz.culls_per_tile().size(); ++i)
+        r.hiz_culls_per_tile[i % size_t(geo.screen_tiles())] += top->hiz.culls_per_tile()[i];
+    r.tile_geometry = geo;
     Fnv1a64 h;
     h.update(r.depth.data(), r.depth.size() * 4);
     r.hash = h.hex();

@@ -36,8 +36,9 @@ struct FrameResult {
     std::vector<uint32_t> depth;   // depth.bin order: row-major pixels, then sample index
     std::vector<ClipTriangle> triangles;
     std::vector<CoarseDecisionRecord> decisions;
-    std::vector<uint32_t> hiz_culls_per_tile;   // for the culled-tiles image
-    std::vector<CoarseEntry> coarse;            // final coarse buffer, read back like depth
+    std::vector<uint32_t> hiz_culls_per_tile;   // per screen tile, summed over sample groups
+    std::vector<CoarseEntry> coarse;            // final coarse buffer, by tile index
+    TileGeometry tile_geometry;
     nlohmann::json stats;                       // nested, every stats.json key
     std::string hash;
 };

@@ -82,6 +82,8 @@ TEST(Cli, HashIsInvariantUnderArchitectureOptions) {
         "--set ztest.tiles_in_flight=1 --set ztest.fifo_depth=1 --set raster.fifo_depth=1",
         "--set ztest.tiles_in_flight=64 --set raster.samples_per_cycle=1",
         "--preset paper3_raw_baseline",
+        "--set raster.tile_samples=1 --set raster.tile_height=4",
+        "--set raster.tile_samples=2 --set raster.tile_split=lens",
     };
     for (const char* v : variants) {
         CliRun r = run_default(v);
@@ -205,6 +207,9 @@ TEST(CliBadInput, BadConfigValues) {
     expect_bad("run --set timing.quantum_ns=0", "timing.quantum_ns");
     expect_bad("run --set cache.depth.ways=3", "cache.depth.ways");
     expect_bad("run --set cache.depth.line_bytes=96", "cache.depth.line_bytes");
+    expect_bad("run --set raster.tile_samples=3", "raster.tile_samples");
+    expect_bad("run --set raster.tile_samples=8", "raster.tile_samples");  // > spp 4
+    expect_bad("run --set raster.tile_split=diagonal", "raster.tile_split");
     expect_bad("run --set memory.transaction_bytes=48", "memory.transaction_bytes");
 }
 

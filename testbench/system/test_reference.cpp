@@ -54,10 +54,10 @@ void run_case(const Case& c, std::vector<std::string> sets = {}) {
     std::map<std::pair<uint32_t, uint32_t>, CoarseDecision> dec;
     for (auto& d : r.decisions) dec[{d.triangle_id, d.tile_index}] = d.decision;
     const int tw = int(cfg.raster.tile_width), th = int(cfg.raster.tile_height);
-    const int tiles_x = (r.width + tw - 1) / tw;
     uint64_t bad_cull = 0, bad_pass = 0, checked = 0, culled_samples = 0;
-    auto visit = [&](size_t ti, int px, int py, int, bool pass, const std::vector<uint32_t>&) {
-        uint32_t tile = uint32_t((py / th) * tiles_x + px / tw);
+    const TileGeometry& geo = r.tile_geometry;
+    auto visit = [&](size_t ti, int px, int py, int s, bool pass, const std::vector<uint32_t>&) {
+        uint32_t tile = uint32_t(geo.tile_index(px / tw, py / th, geo.group_of(s)));
         auto it = dec.find({uint32_t(ti), tile});
         ++checked;
         if (it == dec.end()) { ++bad_cull; return; }  // the pipeline never saw this covered sample
@@ -89,7 +89,7 @@ void run_case(const Case& c, std::vector<std::string> sets = {}) {
             for (int px = 0; px < r.width; ++px)
                 for (int s = 0; s < r.spp; ++s) {
                     uint32_t k = depth_key(c.format, r.depth[(size_t(py) * r.width + px) * r.spp + s]);
-                    const CoarseEntry& e = r.coarse[size_t(py / th) * tiles_x + px / tw];
+                    const CoarseEntry& e = r.coarse[size_t(geo.tile_index(px / tw, py / th, geo.group_of(s)))];
                     ASSERT_LE(e.zmin_key, k);
                     ASSERT_GE(e.zmax_key, k);
                 }
@@ -128,4 +128,7 @@ REF_TEST(clearcoat, float32_complementary, Float32Complementary)
 TEST(SystemReference, default_spp1_tiles4x4) { run_case({"default", DepthFormat::Unorm24}, {"scene.spp=1", "raster.tile_width=4", "raster.tile_height=4"}); }
 TEST(SystemReference, default_spp16_tiles4x4_functional) { run_case({"default", DepthFormat::Float32}, {"scene.spp=16", "raster.tile_width=4", "raster.tile_height=4", "timing.mode=functional"}); }
 TEST(SystemReference, default_no_hiz_tiny_caches) { run_case({"default", DepthFormat::Unorm24}, {"hiz.algorithm=none", "cache.depth.size_kb=1", "cache.tile_table.size_kb=1"}); }
+TEST(SystemReference, default_spp16_tiles4x4x4_time_split) { run_case({"default", DepthFormat::Unorm24}, {"scene.spp=16", "raster.tile_width=4", "raster.tile_height=4", "raster.tile_samples=4"}); }
+TEST(SystemReference, default_spp16_tiles8x8x4_lens_split) { run_case({"default", DepthFormat::Float32}, {"scene.spp=16", "raster.tile_samples=4", "raster.tile_split=lens"}); }
+TEST(SystemReference, default_spp4_tiles8x4x1) { run_case({"default", DepthFormat::Unorm16}, {"raster.tile_height=4", "raster.tile_samples=1"}); }
 TEST(SystemReference, default_spp2_tiles16x2_seed9) { run_case({"default", DepthFormat::Float32Complementary}, {"scene.spp=2", "raster.tile_width=16", "raster.tile_height=2", "scene.seed=9"}); }
