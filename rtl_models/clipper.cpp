@@ -16,13 +16,13 @@ inline double plane_dist(int k, const glm::dvec4& p) {
 }
 }  // namespace
 
-void clip_triangle(const glm::dvec4 v[3], std::vector<glm::dvec4>& out, ClipStats& st) {
+void clip_triangle(const glm::dvec4 v[3], std::vector<glm::dvec4>& out, ClipStats& st, unsigned planes) {
     ++st.in;
     unsigned out_all = 0x3f, out_any = 0;
     for (int i = 0; i < 3; ++i) {
         unsigned code = 0;
         for (int k = 0; k < 6; ++k)
-            if (!(plane_dist(k, v[i]) >= 0.0)) code |= 1u << k;  // NaN counts as outside
+            if ((planes >> k & 1u) && !(plane_dist(k, v[i]) >= 0.0)) code |= 1u << k;  // NaN counts as outside
         out_all &= code;
         out_any |= code;
     }

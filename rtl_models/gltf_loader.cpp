@@ -13,6 +13,7 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <unordered_map>
 #include <unordered_set>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -20,6 +21,8 @@
 #include <glm/gtc/type_ptr.hpp>
 #include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
+
+#include "animation.h"
 
 namespace stochz {
 
@@ -319,9 +322,12 @@ public:
                   bool required) const {
         const json* j = str_field(o, p, k, required);
         if (!j) return;
-        for (const char* a : allowed)
+        std::string list;
+        for (const char* a : allowed) {
             if (j->get_ref<const std::string&>() == a) return;
-        fail(at(p, k), "invalid value " + j->dump());
+            list += std::string(list.empty() ? "" : ", ") + a;
+        }
+        fail(at(p, k), "invalid value " + j->dump() + " (expected " + list + ")");
     }
 
     // name / extensions / extras, common to every glTF property.
@@ -557,7 +563,7 @@ public:
                 expect_object(*t, tq);
                 common(*t, tq);
                 id_field(*t, tq, "node", "nodes", false);
-                str_field(*t, tq, "path", true);
+                enum_str(*t, tq, "path", {"translation", "rotation", "scale", "weights", "pointer"}, true);
             });
         });
         if (const json* req = get(r, "", "extensionsRequired", false)) {
@@ -882,6 +888,59 @@ public:
         return pos;
     }
 
+    // Numeric accessor of `type` into doubles (count * components, element
+    // major). `cts` lists the allowed component types; integer types must be
+    // normalized when `ints_normalized`, and must not be otherwise. Values
+    // must be finite.
+    std::vector<double> read_numbers(int ai, const std::string& field, int type, std::initializer_list<int> cts,
+                                     bool ints_normalized, const char* what) const {
+        const auto& a = m_.accessors[size_t(ai)];
+        const std::string who = "accessors[" + std::to_string(ai) + "]";
+        if (a.type != type)
+            fail(field, who + " has type " + type_str(a.type) + ", " + what + " needs " + type_str(type));
+        const int ct = a.componentType;
+        bool ok = false;
+        std::string list;
+        for (int c : cts) {
+            ok = ok || c == ct;
+            list += std::string(list.empty() ? "" : "/") + component_name(c);
+        }
+        if (!ok)
+            fail(field, who + ": componentType " + component_name(ct) + " not allowed for " + what + " (need " + list +
+                            ")");
+        if (ct == TINYGLTF_COMPONENT_TYPE_FLOAT && a.normalized)
+            fail(field, who + ": FLOAT accessors must not be normalized");
+        if (ct != TINYGLTF_COMPONENT_TYPE_FLOAT && a.normalized != ints_normalized)
+            fail(field, who + (ints_normalized ? ": integer " + std::string(what) + " must be normalized"
+                                               : ": " + std::string(what) + " must not be normalized"));
+        const int nc = (type == TINYGLTF_TYPE_SCALAR) ? 1
+                       : (type == TINYGLTF_TYPE_VEC2) ? 2
+                       : (type == TINYGLTF_TYPE_VEC3) ? 3
+                       : (type == TINYGLTF_TYPE_VEC4 || type == TINYGLTF_TYPE_MAT2) ? 4
+                       : (type == TINYGLTF_TYPE_MAT3) ? 9
+                                                        : 16;
+        if (nc > 4 && ct != TINYGLTF_COMPONENT_TYPE_FLOAT)
+            fail(field, who + ": only FLOAT matrices are supported");
+        const int cs = component_size(ct);
+        const bool norm = a.normalized;
+        std::vector<double> out;
+        read_accessor(
+            ai, uint64_t(cs) * uint64_t(nc), [&](size_t n) { out.resize(n * size_t(nc)); },
+            [&](size_t i, const unsigned char* p) {
+                for (int c = 0; c < nc; ++c) out[i * size_t(nc) + size_t(c)] = decode_component(p + c * cs, ct, norm);
+            },
+            [&](size_t i) {
+                for (int c = 0; c < nc; ++c) out[i * size_t(nc) + size_t(c)] = 0.0;
+            });
+        for (size_t i = 0; i < out.size(); ++i)
+            if (!std::isfinite(out[i]))
+                fail(field, who + " element " + std::to_string(i / size_t(nc)) + " component " +
+                                std::to_string(i % size_t(nc)) + " is not finite");
+        return out;
+    }
+
+    size_t count(int ai) const { return size_t(m_.accessors[size_t(ai)].count); }
+
     std::vector<uint32_t> read_indices(int ai, const std::string& field) const {
         const auto& a = m_.accessors[size_t(ai)];
         const std::string who = "accessors[" + std::to_string(ai) + "]";
@@ -916,7 +975,47 @@ bool finite_mat(const glm::dmat4& m) {
 struct PrimMesh {
     std::shared_ptr<const Mesh> mesh;  // null: nothing to draw
     int material = -1;
+    std::string field;                             // "meshes[m].primitives[p]"
+    std::vector<std::vector<glm::dvec3>> targets;  // POSITION deltas per morph target (empty: none)
+    // Skinning: `influences` joints (4 per JOINTS_n/WEIGHTS_n set) and their
+    // normalised weights per vertex.
+    size_t influences = 0;
+    std::vector<uint32_t> joints;
+    std::vector<double> weights;
+    uint32_t max_joint = 0;
+    size_t max_joint_vertex = 0;
+    std::string max_joint_field;
+    int64_t zero_weight_vertex = -1;  // first vertex whose weights sum to 0
 };
+
+enum class AnimPath { Translation, Rotation, Scale, Weights };
+
+struct Channel {
+    int node = -1;
+    AnimPath path = AnimPath::Translation;
+    anim::Sampler sampler;
+};
+
+// Animatable node state (TRS and morph weights).
+struct NodePose {
+    glm::dvec3 t{0.0}, s{1.0};
+    glm::dquat r{1.0, 0.0, 0.0, 0.0};
+    std::vector<double> weights;
+};
+
+struct SkinData {
+    std::vector<int> joints;
+    std::vector<glm::dmat4> ibm;  // one per joint
+    bool evaluated = false;
+    std::vector<glm::dmat4> jm_open, jm_close;  // joint world * inverse bind matrix
+};
+
+bool same_positions(const std::vector<glm::dvec3>& a, const std::vector<glm::dvec3>& b) {
+    if (a.size() != b.size()) return false;
+    for (size_t i = 0; i < a.size(); ++i)
+        if (a[i] != b[i]) return false;
+    return true;
+}
 
 }  // namespace
 
@@ -927,6 +1026,8 @@ GltfResult append_gltf(const std::string& path, const GltfOptions& opt, Scene& s
     const std::string& file = path;
     const std::string data = read_file(path, kMaxFileBytes);
     const bool is_glb = data.size() >= 4 && data.compare(0, 4, "glTF") == 0;
+    if (!(std::isfinite(opt.time_open) && std::isfinite(opt.time_close) && opt.time_close >= opt.time_open))
+        throw GltfOptionError(file, "shutter times must be finite with close >= open");
 
     GlbInfo glb;
     if (is_glb) glb = parse_glb(data, file);
@@ -946,12 +1047,25 @@ GltfResult append_gltf(const std::string& path, const GltfOptions& opt, Scene& s
     tinygltf::Model model;
     std::string err, warn;
     const std::string base_dir = dir_name(path).empty() ? "." : dir_name(path);
-    bool ok;
-    if (is_glb)
-        ok = loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(data.data()),
-                                         unsigned(glb.total_length), base_dir);
-    else
-        ok = loader.LoadASCIIFromString(&model, &err, &warn, data.data(), unsigned(data.size()), base_dir);
+    bool ok = false;
+    try {
+        if (is_glb)
+            ok = loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(data.data()),
+                                             unsigned(glb.total_length), base_dir);
+        else
+            ok = loader.LoadASCIIFromString(&model, &err, &warn, data.data(), unsigned(data.size()), base_dir);
+    } catch (const std::bad_alloc&) {
+        throw;
+    } catch (const std::exception& e) {
+        err += std::string(e.what()) + "\n";
+        ok = false;
+    }
+    {
+        // tinygltf 2.7 wrongly requires skins[].inverseBindMatrices (optional
+        // in glTF 2.0: identity matrices); our schema check has vetted skins.
+        const std::string spurious = "'inverseBindMatrices' property is missing in Skin.\n";
+        for (size_t at; (at = err.find(spurious)) != std::string::npos;) err.erase(at, spurious.size());
+    }
     if (!ok || !err.empty()) {
         std::string e = one_line(err);
         if (e.empty()) e = "load failed";
@@ -966,11 +1080,15 @@ GltfResult append_gltf(const std::string& path, const GltfOptions& opt, Scene& s
     }
     // Cross-check that tinygltf saw the structure our schema check saw.
     auto jcount = [&](const char* k) { return j.contains(k) ? j[k].size() : size_t(0); };
-    if (model.accessors.size() != jcount("accessors") || model.bufferViews.size() != jcount("bufferViews") ||
-        model.buffers.size() != jcount("buffers") || model.meshes.size() != jcount("meshes") ||
-        model.nodes.size() != jcount("nodes") || model.scenes.size() != jcount("scenes") ||
-        model.cameras.size() != jcount("cameras") || model.materials.size() != jcount("materials"))
-        throw input_error(file, "", "tinygltf parsed a different structure than the JSON (unsupported content)");
+    bool same = model.accessors.size() == jcount("accessors") && model.bufferViews.size() == jcount("bufferViews") &&
+                model.buffers.size() == jcount("buffers") && model.meshes.size() == jcount("meshes") &&
+                model.nodes.size() == jcount("nodes") && model.scenes.size() == jcount("scenes") &&
+                model.cameras.size() == jcount("cameras") && model.materials.size() == jcount("materials") &&
+                model.skins.size() == jcount("skins") && model.animations.size() == jcount("animations");
+    for (size_t a = 0; same && a < model.animations.size(); ++a)
+        same = model.animations[a].channels.size() == j["animations"][a]["channels"].size() &&
+               model.animations[a].samplers.size() == j["animations"][a]["samplers"].size();
+    if (!same) throw input_error(file, "", "tinygltf parsed a different structure than the JSON (unsupported content)");
 
     res.camera_count = model.cameras.size();
     GltfReader rd(file, model, j);
@@ -978,14 +1096,29 @@ GltfResult append_gltf(const std::string& path, const GltfOptions& opt, Scene& s
 
     // ---- meshes: one Mesh per triangle primitive, shared by all instances ----
     std::vector<std::vector<PrimMesh>> prims(model.meshes.size());
+    std::vector<size_t> mesh_targets(model.meshes.size(), 0);  // morph targets per mesh
     for (size_t mi = 0; mi < model.meshes.size(); ++mi) {
         const auto& mesh = model.meshes[mi];
+        const std::string mp = "meshes[" + std::to_string(mi) + "]";
         prims[mi].resize(mesh.primitives.size());
+        mesh_targets[mi] = mesh.primitives.empty() ? 0 : mesh.primitives[0].targets.size();
+        for (size_t pi = 0; pi < mesh.primitives.size(); ++pi)
+            if (mesh.primitives[pi].targets.size() != mesh_targets[mi])
+                throw input_error(file, mp + ".primitives[" + std::to_string(pi) + "].targets",
+                                  "has " + std::to_string(mesh.primitives[pi].targets.size()) +
+                                      " morph targets, primitives[0] has " + std::to_string(mesh_targets[mi]) +
+                                      " (must be equal)");
+        if (!mesh.weights.empty() && mesh.weights.size() != mesh_targets[mi])
+            throw input_error(file, mp + ".weights",
+                              "has " + std::to_string(mesh.weights.size()) + " elements, the mesh has " +
+                                  std::to_string(mesh_targets[mi]) + " morph targets");
         for (size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
             const auto& pr = mesh.primitives[pi];
-            const std::string pp = "meshes[" + std::to_string(mi) + "].primitives[" + std::to_string(pi) + "]";
+            const std::string pp = mp + ".primitives[" + std::to_string(pi) + "]";
             const int mode = pr.mode < 0 ? TINYGLTF_MODE_TRIANGLES : pr.mode;
-            prims[mi][pi].material = pr.material;
+            PrimMesh& pm = prims[mi][pi];
+            pm.material = pr.material;
+            pm.field = pp;
             if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
                 mode != TINYGLTF_MODE_TRIANGLE_FAN)
                 continue;  // points / lines: nothing for the depth pipeline
@@ -1038,7 +1171,90 @@ GltfResult append_gltf(const std::string& path, const GltfOptions& opt, Scene& s
                     }
                 }
             }
-            if (!I.empty()) prims[mi][pi].mesh = std::move(out);
+            if (I.empty()) continue;
+
+            // Morph targets: POSITION displacements.
+            pm.targets.resize(pr.targets.size());
+            for (size_t ti = 0; ti < pr.targets.size(); ++ti) {
+                auto tp = pr.targets[ti].find("POSITION");
+                if (tp == pr.targets[ti].end()) continue;
+                const std::string tf = pp + ".targets[" + std::to_string(ti) + "].POSITION";
+                pm.targets[ti] = rd.read_positions(tp->second, tf);
+                if (pm.targets[ti].size() != nv)
+                    throw input_error(file, tf, "accessors[" + std::to_string(tp->second) + "] has count " +
+                                                    std::to_string(pm.targets[ti].size()) + ", POSITION has " +
+                                                    std::to_string(nv));
+            }
+
+            // Skin attributes: JOINTS_n with WEIGHTS_n, n = 0, 1, ...
+            for (size_t set = 0;; ++set) {
+                const std::string jn = "JOINTS_" + std::to_string(set), wn = "WEIGHTS_" + std::to_string(set);
+                auto ja = pr.attributes.find(jn);
+                auto wa = pr.attributes.find(wn);
+                if (ja == pr.attributes.end() && wa == pr.attributes.end()) break;
+                const std::string jf = pp + ".attributes." + jn, wf = pp + ".attributes." + wn;
+                if (set >= 16) throw input_error(file, jf, "more than 16 JOINTS_n sets");
+                if (ja == pr.attributes.end()) throw input_error(file, wf, jn + " missing (they come in pairs)");
+                if (wa == pr.attributes.end()) throw input_error(file, jf, wn + " missing (they come in pairs)");
+                const std::vector<double> jv =
+                    rd.read_numbers(ja->second, jf, TINYGLTF_TYPE_VEC4,
+                                    {TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT},
+                                    false, "JOINTS");
+                const std::vector<double> wv = rd.read_numbers(
+                    wa->second, wf, TINYGLTF_TYPE_VEC4,
+                    {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+                     TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT},
+                    true, "WEIGHTS");
+                if (jv.size() != 4 * nv)
+                    throw input_error(file, jf, "accessors[" + std::to_string(ja->second) + "] has count " +
+                                                    std::to_string(jv.size() / 4) + ", POSITION has " +
+                                                    std::to_string(nv));
+                if (wv.size() != 4 * nv)
+                    throw input_error(file, wf, "accessors[" + std::to_string(wa->second) + "] has count " +
+                                                    std::to_string(wv.size() / 4) + ", POSITION has " +
+                                                    std::to_string(nv));
+                for (size_t i = 0; i < wv.size(); ++i)
+                    if (wv[i] < 0.0) {
+                        std::ostringstream os;
+                        os << "weight " << wv[i] << " of vertex " << i / 4 << " is negative";
+                        throw input_error(file, wf, os.str());
+                    }
+                const size_t old = pm.influences, ni = old + 4;
+                std::vector<uint32_t> J(nv * ni);
+                std::vector<double> W(nv * ni);
+                for (size_t v = 0; v < nv; ++v) {
+                    for (size_t k = 0; k < old; ++k) {
+                        J[v * ni + k] = pm.joints[v * old + k];
+                        W[v * ni + k] = pm.weights[v * old + k];
+                    }
+                    for (size_t k = 0; k < 4; ++k) {
+                        const uint32_t jj = uint32_t(jv[v * 4 + k]);
+                        J[v * ni + old + k] = jj;
+                        W[v * ni + old + k] = wv[v * 4 + k];
+                        if (pm.max_joint_field.empty() || jj > pm.max_joint) {
+                            pm.max_joint = jj;
+                            pm.max_joint_vertex = v;
+                            pm.max_joint_field = jf;
+                        }
+                    }
+                }
+                pm.joints = std::move(J);
+                pm.weights = std::move(W);
+                pm.influences = ni;
+            }
+            if (pm.influences > 0) {
+                const size_t ni = pm.influences;
+                for (size_t v = 0; v < nv; ++v) {
+                    double sum = 0.0;
+                    for (size_t k = 0; k < ni; ++k) sum += pm.weights[v * ni + k];
+                    if (!(sum > 0.0)) {
+                        if (pm.zero_weight_vertex < 0) pm.zero_weight_vertex = int64_t(v);
+                        continue;
+                    }
+                    for (size_t k = 0; k < ni; ++k) pm.weights[v * ni + k] /= sum;
+                }
+            }
+            pm.mesh = std::move(out);
         }
     }
 
@@ -1053,29 +1269,276 @@ GltfResult append_gltf(const std::string& path, const GltfOptions& opt, Scene& s
                               "must be > znear");
     }
 
-    // ---- node local matrices --------------------------------------------------
+    // ---- node base poses -------------------------------------------------------
     const size_t nn = model.nodes.size();
-    std::vector<glm::dmat4> local(nn, glm::dmat4(1.0));
+    std::vector<NodePose> base(nn);
+    std::vector<char> has_matrix(nn, 0);
+    std::vector<glm::dmat4> matrix(nn, glm::dmat4(1.0));
     for (size_t ni = 0; ni < nn; ++ni) {
         const auto& n = model.nodes[ni];
         const std::string np = "nodes[" + std::to_string(ni) + "]";
+        NodePose& b = base[ni];
         if (n.matrix.size() == 16) {
-            local[ni] = glm::make_mat4(n.matrix.data());
+            has_matrix[ni] = 1;
+            matrix[ni] = glm::make_mat4(n.matrix.data());
         } else {
-            glm::dmat4 T(1.0), R(1.0), S(1.0);
-            if (n.translation.size() == 3)
-                T = glm::translate(glm::dmat4(1.0), glm::dvec3(n.translation[0], n.translation[1], n.translation[2]));
+            if (n.translation.size() == 3) b.t = glm::dvec3(n.translation[0], n.translation[1], n.translation[2]);
             if (n.rotation.size() == 4) {
-                glm::dquat q(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);  // glTF: x, y, z, w
+                const glm::dquat q = anim::quat_from_xyzw(n.rotation.data());
                 const double len = glm::length(q);
                 if (!(len > 1e-12)) throw input_error(file, np + ".rotation", "zero-length quaternion");
-                R = glm::mat4_cast(q / len);
+                b.r = q / len;
             }
-            if (n.scale.size() == 3) S = glm::scale(glm::dmat4(1.0), glm::dvec3(n.scale[0], n.scale[1], n.scale[2]));
-            local[ni] = T * R * S;
+            if (n.scale.size() == 3) b.s = glm::dvec3(n.scale[0], n.scale[1], n.scale[2]);
         }
-        if (!finite_mat(local[ni])) throw input_error(file, np, "transform is not finite");
+        const size_t nt = n.mesh >= 0 ? mesh_targets[size_t(n.mesh)] : 0;
+        if (!n.weights.empty()) {
+            if (n.weights.size() != nt)
+                throw input_error(file, np + ".weights",
+                                  "has " + std::to_string(n.weights.size()) + " elements, " +
+                                      (n.mesh >= 0 ? "meshes[" + std::to_string(n.mesh) + "] has " + std::to_string(nt) +
+                                                         " morph targets"
+                                                   : std::string("the node has no mesh")));
+            b.weights = n.weights;
+        } else if (nt > 0) {
+            const auto& mw = model.meshes[size_t(n.mesh)].weights;
+            b.weights = mw.empty() ? std::vector<double>(nt, 0.0) : mw;
+        }
+        if (n.skin >= 0 && n.mesh < 0) throw input_error(file, np + ".skin", "a node with a skin needs a mesh");
     }
+
+    // ---- animations: validate all, keep the selected channels ---------------
+    const size_t na = model.animations.size();
+    for (const auto& a : model.animations) res.animation_names.push_back(a.name);
+    std::vector<char> selected(na, 0);
+    if (!opt.animation_name.empty()) {
+        int found = -1;
+        for (size_t a = 0; a < na && found < 0; ++a)
+            if (model.animations[a].name == opt.animation_name) found = int(a);
+        if (found < 0) {
+            std::string names;
+            for (size_t a = 0; a < na; ++a)
+                names += (a ? ", \"" : "\"") + model.animations[a].name + "\"";
+            throw GltfOptionError(file, "no animation named \"" + opt.animation_name + "\" (" +
+                                            (na ? "the file has " + names : std::string("the file has no animations")) +
+                                            ")");
+        }
+        selected[size_t(found)] = 1;
+    } else if (opt.animation >= 0) {
+        if (size_t(opt.animation) >= na)
+            throw GltfOptionError(file, "animation index " + std::to_string(opt.animation) + " out of range (" +
+                                            std::to_string(na) + " animations)");
+        selected[size_t(opt.animation)] = 1;
+    } else if (opt.animation == kAllAnimations) {
+        std::fill(selected.begin(), selected.end(), 1);
+    } else if (opt.animation != kNoAnimation) {
+        throw GltfOptionError(file, "bad animation selector " + std::to_string(opt.animation));
+    }
+    std::vector<Channel> channels;
+    for (size_t a = 0; a < na; ++a) {
+        const auto& A = model.animations[a];
+        const std::string ap = "animations[" + std::to_string(a) + "]";
+        std::set<std::pair<int, int>> targeted;
+        for (size_t c = 0; c < A.channels.size(); ++c) {
+            const auto& ch = A.channels[c];
+            const std::string cp = ap + ".channels[" + std::to_string(c) + "]";
+            if (ch.target_node < 0) continue;  // target defined by an extension
+            if (ch.target_path == "pointer") {
+                res.warnings.push_back(file + ": " + cp + ": target path \"pointer\" not supported, channel ignored");
+                continue;
+            }
+            Channel out;
+            out.node = ch.target_node;
+            const auto& node = model.nodes[size_t(ch.target_node)];
+            const std::string tn = "nodes[" + std::to_string(ch.target_node) + "]";
+            size_t width = 3;
+            int type = TINYGLTF_TYPE_VEC3;
+            bool ints_ok = false;
+            if (ch.target_path == "translation") {
+                out.path = AnimPath::Translation;
+            } else if (ch.target_path == "scale") {
+                out.path = AnimPath::Scale;
+            } else if (ch.target_path == "rotation") {
+                out.path = AnimPath::Rotation;
+                width = 4;
+                type = TINYGLTF_TYPE_VEC4;
+                ints_ok = true;
+            } else {  // weights (the schema check allows nothing else)
+                out.path = AnimPath::Weights;
+                width = node.mesh >= 0 ? mesh_targets[size_t(node.mesh)] : 0;
+                if (width == 0)
+                    throw input_error(file, cp + ".target.path", "weights: " + tn + " has no mesh with morph targets");
+                type = TINYGLTF_TYPE_SCALAR;
+                ints_ok = true;
+            }
+            if (out.path != AnimPath::Weights && has_matrix[size_t(ch.target_node)])
+                throw input_error(file, cp + ".target.node",
+                                  tn + " has a matrix; animated nodes must use translation/rotation/scale");
+            if (!targeted.insert({ch.target_node, int(out.path)}).second)
+                throw input_error(file, cp + ".target",
+                                  tn + " " + ch.target_path + " is animated by another channel of " + ap);
+            const auto& S = A.samplers[size_t(ch.sampler)];
+            const std::string sp = ap + ".samplers[" + std::to_string(ch.sampler) + "]";
+            anim::Sampler& smp = out.sampler;
+            if (!anim::parse_interpolation(S.interpolation, smp.interpolation))
+                throw input_error(file, sp + ".interpolation",
+                                  "invalid value \"" + S.interpolation + "\" (expected LINEAR, STEP, CUBICSPLINE)");
+            smp.width = width;
+            smp.quaternion = out.path == AnimPath::Rotation;
+            smp.times = rd.read_numbers(S.input, sp + ".input", TINYGLTF_TYPE_SCALAR, {TINYGLTF_COMPONENT_TYPE_FLOAT},
+                                        false, "animation input");
+            for (size_t k = 0; k < smp.times.size(); ++k) {
+                std::ostringstream os;
+                if (smp.times[k] < 0.0) {
+                    os << "keyframe time " << k << " = " << smp.times[k] << " is negative";
+                    throw input_error(file, sp + ".input", os.str());
+                }
+                if (k > 0 && !(smp.times[k] > smp.times[k - 1])) {
+                    os << "keyframe times must be strictly increasing (time " << k << " = " << smp.times[k]
+                       << " <= time " << k - 1 << " = " << smp.times[k - 1] << ")";
+                    throw input_error(file, sp + ".input", os.str());
+                }
+            }
+            if (ints_ok)
+                smp.values = rd.read_numbers(
+                    S.output, sp + ".output", type,
+                    {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_BYTE, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+                     TINYGLTF_COMPONENT_TYPE_SHORT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT},
+                    true, ch.target_path == "rotation" ? "rotation output" : "weights output");
+            else
+                smp.values = rd.read_numbers(S.output, sp + ".output", type, {TINYGLTF_COMPONENT_TYPE_FLOAT}, false,
+                                             ch.target_path == "translation" ? "translation output" : "scale output");
+            if (out.path == AnimPath::Weights) {
+                // SCALAR accessor holding width values per keyframe element.
+                const size_t per = smp.times.size() * (smp.interpolation == anim::Interpolation::CubicSpline ? 3 : 1);
+                if (smp.values.size() != per * width) {
+                    throw input_error(file, sp + ".output",
+                                      "accessors[" + std::to_string(S.output) + "] has count " +
+                                          std::to_string(smp.values.size()) + ", " +
+                                          anim::interpolation_name(smp.interpolation) + " with " +
+                                          std::to_string(smp.times.size()) + " keyframes and " + std::to_string(width) +
+                                          " morph targets of " + tn + " needs " + std::to_string(per * width));
+                }
+            }
+            const std::string problem = anim::check_sampler(smp);
+            if (!problem.empty()) throw input_error(file, sp + ".output", "accessors[" + std::to_string(S.output) + "] " + problem);
+            if (selected[a]) channels.push_back(std::move(out));
+        }
+        if (selected[a]) res.animations_applied.push_back(int(a));
+    }
+
+    // ---- node local matrices at shutter open and close -----------------------
+    auto pose_at = [&](double t) {
+        std::vector<NodePose> P = base;
+        std::vector<double> v;
+        for (const auto& ch : channels) {
+            v.resize(ch.sampler.width);
+            anim::sample(ch.sampler, t, v.data());
+            NodePose& p = P[size_t(ch.node)];
+            switch (ch.path) {
+                case AnimPath::Translation: p.t = glm::dvec3(v[0], v[1], v[2]); break;
+                case AnimPath::Scale: p.s = glm::dvec3(v[0], v[1], v[2]); break;
+                case AnimPath::Rotation: p.r = anim::quat_from_xyzw(v.data()); break;
+                case AnimPath::Weights: p.weights = v; break;
+            }
+        }
+        return P;
+    };
+    const std::vector<NodePose> pose_open = pose_at(opt.time_open);
+    const std::vector<NodePose> pose_close = opt.time_close == opt.time_open ? pose_open : pose_at(opt.time_close);
+    auto locals = [&](const std::vector<NodePose>& P) {
+        std::vector<glm::dmat4> L(nn);
+        for (size_t ni = 0; ni < nn; ++ni) {
+            L[ni] = has_matrix[ni] ? matrix[ni] : anim::trs_matrix(P[ni].t, P[ni].r, P[ni].s);
+            if (!finite_mat(L[ni])) throw input_error(file, "nodes[" + std::to_string(ni) + "]", "transform is not finite");
+        }
+        return L;
+    };
+    const std::vector<glm::dmat4> local_open = locals(pose_open);
+    const std::vector<glm::dmat4> local_close = locals(pose_close);
+
+    // ---- skins ------------------------------------------------------------------
+    std::vector<SkinData> skins(model.skins.size());
+    for (size_t si = 0; si < model.skins.size(); ++si) {
+        const auto& sk = model.skins[si];
+        const std::string sp = "skins[" + std::to_string(si) + "]";
+        skins[si].joints = sk.joints;
+        skins[si].ibm.assign(sk.joints.size(), glm::dmat4(1.0));
+        if (sk.inverseBindMatrices >= 0) {
+            const std::vector<double> m =
+                rd.read_numbers(sk.inverseBindMatrices, sp + ".inverseBindMatrices", TINYGLTF_TYPE_MAT4,
+                                {TINYGLTF_COMPONENT_TYPE_FLOAT}, false, "inverseBindMatrices");
+            if (m.size() / 16 < sk.joints.size())
+                throw input_error(file, sp + ".inverseBindMatrices",
+                                  "accessors[" + std::to_string(sk.inverseBindMatrices) + "] has count " +
+                                      std::to_string(m.size() / 16) + " < joints count " +
+                                      std::to_string(sk.joints.size()));
+            for (size_t k = 0; k < sk.joints.size(); ++k) skins[si].ibm[k] = glm::make_mat4(&m[16 * k]);
+        }
+    }
+    // Scene-space world matrices of joints, through each node's unique parent.
+    std::vector<int> parent(nn, -1);
+    std::vector<char> multi_parent(nn, 0);
+    for (size_t ni = 0; ni < nn; ++ni)
+        for (int c : model.nodes[ni].children) {
+            if (parent[size_t(c)] >= 0 && parent[size_t(c)] != int(ni)) multi_parent[size_t(c)] = 1;
+            parent[size_t(c)] = int(ni);
+        }
+    std::vector<glm::dmat4> jw_open(nn), jw_close(nn);
+    std::vector<char> jw_done(nn, 0);
+    auto joint_world = [&](int node, const std::string& field) {
+        std::vector<int> chain;
+        for (int cur = node; cur >= 0 && !jw_done[size_t(cur)]; cur = parent[size_t(cur)]) {
+            if (multi_parent[size_t(cur)])
+                throw input_error(file, field, "nodes[" + std::to_string(cur) +
+                                                   "] has several parents; its world matrix is ambiguous");
+            if (chain.size() > nn) throw input_error(file, field, "node hierarchy has a cycle");
+            chain.push_back(cur);
+        }
+        for (size_t k = chain.size(); k-- > 0;) {
+            const size_t c = size_t(chain[k]);
+            const int p = parent[c];
+            jw_open[c] = p >= 0 ? jw_open[size_t(p)] * local_open[c] : local_open[c];
+            jw_close[c] = p >= 0 ? jw_close[size_t(p)] * local_close[c] : local_close[c];
+            if (!finite_mat(jw_open[c]) || !finite_mat(jw_close[c]))
+                throw input_error(file, field, "world matrix of nodes[" + std::to_string(c) + "] is not finite");
+            jw_done[c] = 1;
+        }
+    };
+    auto evaluate_skin = [&](size_t si) -> SkinData& {
+        SkinData& sd = skins[si];
+        if (sd.evaluated) return sd;
+        sd.jm_open.resize(sd.joints.size());
+        sd.jm_close.resize(sd.joints.size());
+        for (size_t k = 0; k < sd.joints.size(); ++k) {
+            const int jn = sd.joints[k];
+            joint_world(jn, "skins[" + std::to_string(si) + "].joints[" + std::to_string(k) + "]");
+            sd.jm_open[k] = jw_open[size_t(jn)] * sd.ibm[k];
+            sd.jm_close[k] = jw_close[size_t(jn)] * sd.ibm[k];
+        }
+        sd.evaluated = true;
+        return sd;
+    };
+    // Morphed (weights != null) and/or skinned (jm != null) positions.
+    auto deform = [](const PrimMesh& pm, const std::vector<double>* w, const std::vector<glm::dmat4>* jm) {
+        std::vector<glm::dvec3> pos = pm.mesh->positions;
+        if (w)
+            for (size_t ti = 0; ti < pm.targets.size(); ++ti) {
+                const double wt = (*w)[ti];
+                if (wt == 0.0 || pm.targets[ti].empty()) continue;
+                for (size_t v = 0; v < pos.size(); ++v) pos[v] += wt * pm.targets[ti][v];
+            }
+        if (jm)
+            for (size_t v = 0; v < pos.size(); ++v)
+                pos[v] = anim::skin_point(pos[v], &pm.joints[v * pm.influences], &pm.weights[v * pm.influences],
+                                          pm.influences, *jm);
+        return pos;
+    };
+    auto any_nonzero = [](const std::vector<double>& w) {
+        for (double x : w)
+            if (x != 0.0) return true;
+        return false;
+    };
 
     // ---- roots ----------------------------------------------------------------
     std::vector<int> roots;
@@ -1094,33 +1557,85 @@ GltfResult append_gltf(const std::string& path, const GltfOptions& opt, Scene& s
 
     // ---- traversal (iterative DFS, cycle detection along the path) ------------
     const std::string prefix = opt.name_prefix.empty() ? file_stem(path) : opt.name_prefix;
+    const glm::dmat4 root_close = opt.root_close ? *opt.root_close : opt.root;
     size_t scene_tris = scene.triangle_count();
     std::vector<char> on_path(nn, 0);
     struct Frame {
         int node;
-        glm::dmat4 world;
+        glm::dmat4 world, world_close;
         size_t next;
     };
     std::vector<Frame> stack;
     size_t visits = 0;
-    auto enter = [&](int ni, const glm::dmat4& parent_world) {
+    auto enter = [&](int ni, const glm::dmat4& parent_world, const glm::dmat4& parent_world_close) {
         if (++visits > kMaxNodeInstances)
             throw input_error(file, "nodes", "hierarchy expands to more than " + std::to_string(kMaxNodeInstances) +
                                                  " node instances");
         const auto& n = model.nodes[size_t(ni)];
         const std::string np = "nodes[" + std::to_string(ni) + "]";
-        const glm::dmat4 world = parent_world * local[size_t(ni)];
-        if (!finite_mat(world)) throw input_error(file, np, "world matrix is not finite");
+        const glm::dmat4 world = parent_world * local_open[size_t(ni)];
+        const glm::dmat4 world_close = parent_world_close * local_close[size_t(ni)];
+        if (!finite_mat(world) || !finite_mat(world_close)) throw input_error(file, np, "world matrix is not finite");
         if (n.mesh >= 0) {
-            const auto& pm = prims[size_t(n.mesh)];
-            for (size_t pi = 0; pi < pm.size(); ++pi) {
-                if (!pm[pi].mesh) continue;
+            const auto& pm_list = prims[size_t(n.mesh)];
+            SkinData* sd = nullptr;
+            if (n.skin >= 0) {
+                const std::string sf = np + ".skin";
+                for (const auto& pm : pm_list) {
+                    if (!pm.mesh) continue;
+                    if (pm.influences == 0)
+                        throw input_error(file, sf, pm.field + " has no JOINTS_0/WEIGHTS_0 for skins[" +
+                                                        std::to_string(n.skin) + "]");
+                    const size_t nj = model.skins[size_t(n.skin)].joints.size();
+                    if (pm.max_joint >= nj)
+                        throw input_error(file, pm.max_joint_field,
+                                          "joint index " + std::to_string(pm.max_joint) + " >= joints count " +
+                                              std::to_string(nj) + " of skins[" + std::to_string(n.skin) +
+                                              "] (vertex " + std::to_string(pm.max_joint_vertex) + ", used by " + np +
+                                              ")");
+                    if (pm.zero_weight_vertex >= 0)
+                        throw input_error(file, pm.field + ".attributes.WEIGHTS_0",
+                                          "weights of vertex " + std::to_string(pm.zero_weight_vertex) +
+                                              " sum to 0 (skinned by " + np + ")");
+                }
+                sd = &evaluate_skin(size_t(n.skin));
+            }
+            const std::vector<double>& w_open = pose_open[size_t(ni)].weights;
+            const std::vector<double>& w_close = pose_close[size_t(ni)].weights;
+            const bool morph_open = any_nonzero(w_open), morph_close = any_nonzero(w_close);
+            for (size_t pi = 0; pi < pm_list.size(); ++pi) {
+                const PrimMesh& pm = pm_list[pi];
+                if (!pm.mesh) continue;
                 Draw d;
-                d.mesh = pm[pi].mesh;
-                d.model = world;
+                if (!sd && !morph_open) {
+                    d.mesh = pm.mesh;
+                } else {
+                    auto m = std::make_shared<Mesh>();
+                    m->name = pm.mesh->name;
+                    m->positions = deform(pm, morph_open ? &w_open : nullptr, sd ? &sd->jm_open : nullptr);
+                    m->indices = pm.mesh->indices;
+                    d.mesh = std::move(m);
+                }
+                if (sd || morph_open || morph_close) {
+                    std::vector<glm::dvec3> pc = (!sd && !morph_close)
+                                                     ? pm.mesh->positions
+                                                     : deform(pm, morph_close ? &w_close : nullptr,
+                                                              sd ? &sd->jm_close : nullptr);
+                    if (!same_positions(pc, d.mesh->positions)) {
+                        auto m = std::make_shared<Mesh>();
+                        m->name = pm.mesh->name;
+                        m->positions = std::move(pc);
+                        m->indices = pm.mesh->indices;
+                        d.mesh_close = std::move(m);
+                    }
+                }
+                // Skinned meshes ignore their node's transform (glTF 2.0 §3.7.3.3).
+                d.model = sd ? opt.root : world;
+                d.model_close = sd ? root_close : world_close;
+                d.rigid_motion = d.model_close != d.model;
                 d.state = opt.state;
                 if (!opt.cull_override) {
-                    const int mat = pm[pi].material;
+                    const int mat = pm.material;
                     d.state.cull = (mat >= 0 && model.materials[size_t(mat)].doubleSided) ? CullMode::None
                                                                                           : CullMode::Back;
                 }
@@ -1130,6 +1645,7 @@ GltfResult append_gltf(const std::string& path, const GltfOptions& opt, Scene& s
                     throw input_error(file, np, "scene exceeds " + std::to_string(kMaxSceneTriangles) + " triangles");
                 res.triangles_added += d.mesh->triangle_count();
                 ++res.draws_added;
+                if (d.moving()) ++res.moving_draws;
                 scene.draws.push_back(std::move(d));
             }
         }
@@ -1139,6 +1655,7 @@ GltfResult append_gltf(const std::string& path, const GltfOptions& opt, Scene& s
             cn.camera = n.camera;
             cn.node = ni;
             cn.world = world;
+            cn.world_close = world_close;
             cn.orthographic = c.type == "orthographic";
             if (cn.orthographic) {
                 cn.znear = c.orthographic.znear;
@@ -1152,10 +1669,10 @@ GltfResult append_gltf(const std::string& path, const GltfOptions& opt, Scene& s
             res.cameras.push_back(cn);
         }
         on_path[size_t(ni)] = 1;
-        stack.push_back({ni, world, 0});
+        stack.push_back({ni, world, world_close, 0});
     };
     for (size_t ri = 0; ri < roots.size(); ++ri) {
-        enter(roots[ri], opt.root);
+        enter(roots[ri], opt.root, root_close);
         while (!stack.empty()) {
             Frame& f = stack.back();
             const auto& ch = model.nodes[size_t(f.node)].children;
@@ -1165,8 +1682,8 @@ GltfResult append_gltf(const std::string& path, const GltfOptions& opt, Scene& s
                 if (on_path[size_t(c)])
                     throw input_error(file, "nodes[" + std::to_string(f.node) + "].children[" + std::to_string(k) + "]",
                                       "node " + std::to_string(c) + " is its own ancestor (cycle)");
-                const glm::dmat4 w = f.world;  // f may move when the stack grows
-                enter(c, w);
+                const glm::dmat4 w = f.world, wc = f.world_close;  // f may move when the stack grows
+                enter(c, w, wc);
             } else {
                 on_path[size_t(f.node)] = 0;
                 stack.pop_back();
@@ -1186,20 +1703,18 @@ void append_gltf(const std::string& path, const glm::dmat4& root, const RenderSt
     if (camera_out && !r.cameras.empty()) *camera_out = make_gltf_camera(r.cameras.front(), aspect, path);
 }
 
-Camera make_gltf_camera(const GltfCameraNode& cn, double aspect, const std::string& file) {
-    const std::string cp = "cameras[" + std::to_string(cn.camera) + "]";
-    if (cn.orthographic) throw input_error(file, cp, "orthographic cameras are not supported");
-    const double a = cn.aspect_ratio > 0.0 ? cn.aspect_ratio : aspect;
-    if (!(a > 0.0) || !std::isfinite(a)) throw input_error(file, cp, "no valid aspect ratio");
-    // Camera frame without scale: orthonormalise the node's axes.
-    const glm::dvec3 c0(cn.world[0]), c1(cn.world[1]), c2(cn.world[2]), t(cn.world[3]);
+namespace {
+
+// View matrix of a camera node: inverse of its world matrix without scale.
+glm::dmat4 camera_view(const glm::dmat4& world, int node, const std::string& file) {
+    const glm::dvec3 c0(world[0]), c1(world[1]), c2(world[2]), t(world[3]);
     const double l0 = glm::length(c0), l2 = glm::length(c2);
     if (!(l0 > 1e-12) || !(l2 > 1e-12) || !(glm::length(c1) > 1e-12))
-        throw input_error(file, "nodes[" + std::to_string(cn.node) + "]", "camera node transform is degenerate");
+        throw input_error(file, "nodes[" + std::to_string(node) + "]", "camera node transform is degenerate");
     const glm::dvec3 z = c2 / l2;
     glm::dvec3 x = c0 - glm::dot(c0, z) * z;
     if (!(glm::length(x) > 1e-9 * l0))
-        throw input_error(file, "nodes[" + std::to_string(cn.node) + "]", "camera node transform is degenerate");
+        throw input_error(file, "nodes[" + std::to_string(node) + "]", "camera node transform is degenerate");
     x = glm::normalize(x);
     const glm::dvec3 y = glm::cross(z, x);
     glm::dmat4 frame(1.0);
@@ -1207,8 +1722,20 @@ Camera make_gltf_camera(const GltfCameraNode& cn, double aspect, const std::stri
     frame[1] = glm::dvec4(y, 0.0);
     frame[2] = glm::dvec4(z, 0.0);
     frame[3] = glm::dvec4(t, 1.0);
+    return glm::inverse(frame);
+}
+
+}  // namespace
+
+Camera make_gltf_camera(const GltfCameraNode& cn, double aspect, const std::string& file) {
+    const std::string cp = "cameras[" + std::to_string(cn.camera) + "]";
+    if (cn.orthographic) throw input_error(file, cp, "orthographic cameras are not supported");
+    const double a = cn.aspect_ratio > 0.0 ? cn.aspect_ratio : aspect;
+    if (!(a > 0.0) || !std::isfinite(a)) throw input_error(file, cp, "no valid aspect ratio");
     Camera cam;
-    cam.view = glm::inverse(frame);
+    cam.view = camera_view(cn.world, cn.node, file);
+    cam.view_close = cn.world_close == cn.world ? cam.view : camera_view(cn.world_close, cn.node, file);
+    cam.moving = cam.view_close != cam.view;
     cam.znear = cn.znear;
     cam.zfar = cn.zfar;
     cam.yfov_rad = cn.yfov;
@@ -1223,31 +1750,37 @@ bool scene_bounds(const Scene& scene, glm::dvec3& lo, glm::dvec3& hi) {
     lo = glm::dvec3(HUGE_VAL);
     hi = glm::dvec3(-HUGE_VAL);
     bool any = false;
-    std::vector<std::pair<const Mesh*, std::pair<glm::dvec3, glm::dvec3>>> cache;
+    std::unordered_map<const Mesh*, std::pair<glm::dvec3, glm::dvec3>> cache;  // local bounds per mesh
     for (const auto& d : scene.draws) {
         if (!d.mesh || d.mesh->triangle_count() == 0) continue;
-        glm::dvec3 mlo(HUGE_VAL), mhi(-HUGE_VAL);
-        bool found = false;
-        for (const auto& c : cache)
-            if (c.first == d.mesh.get()) {
-                mlo = c.second.first;
-                mhi = c.second.second;
-                found = true;
-                break;
-            }
-        if (!found) {
+        auto it = cache.find(d.mesh.get());
+        if (it == cache.end()) {
+            glm::dvec3 a(HUGE_VAL), b(-HUGE_VAL);
             for (uint32_t i : d.mesh->indices) {
-                mlo = glm::min(mlo, d.mesh->positions[i]);
-                mhi = glm::max(mhi, d.mesh->positions[i]);
+                a = glm::min(a, d.mesh->positions[i]);
+                b = glm::max(b, d.mesh->positions[i]);
             }
-            if (cache.size() < 4096) cache.push_back({d.mesh.get(), {mlo, mhi}});
+            it = cache.emplace(d.mesh.get(), std::make_pair(a, b)).first;
         }
-        for (int k = 0; k < 8; ++k) {
-            const glm::dvec3 p((k & 1) ? mhi.x : mlo.x, (k & 2) ? mhi.y : mlo.y, (k & 4) ? mhi.z : mlo.z);
-            const glm::dvec4 w = d.model * glm::dvec4(p, 1.0);
-            const glm::dvec3 q = glm::dvec3(w) / (w.w != 0.0 ? w.w : 1.0);
-            lo = glm::min(lo, q);
-            hi = glm::max(hi, q);
+        auto add = [&](const glm::dvec3& mlo, const glm::dvec3& mhi, const glm::dmat4& model) {
+            for (int k = 0; k < 8; ++k) {
+                const glm::dvec3 p((k & 1) ? mhi.x : mlo.x, (k & 2) ? mhi.y : mlo.y, (k & 4) ? mhi.z : mlo.z);
+                const glm::dvec4 w = model * glm::dvec4(p, 1.0);
+                const glm::dvec3 q = glm::dvec3(w) / (w.w != 0.0 ? w.w : 1.0);
+                lo = glm::min(lo, q);
+                hi = glm::max(hi, q);
+            }
+        };
+        add(it->second.first, it->second.second, d.model);
+        if (d.mesh_close) {
+            glm::dvec3 a(HUGE_VAL), b(-HUGE_VAL);
+            for (uint32_t i : d.mesh_close->indices) {
+                a = glm::min(a, d.mesh_close->positions[i]);
+                b = glm::max(b, d.mesh_close->positions[i]);
+            }
+            add(a, b, d.model_close);
+        } else if (d.rigid_motion) {
+            add(it->second.first, it->second.second, d.model_close);
         }
         any = true;
     }
@@ -1274,6 +1807,7 @@ Camera auto_frame_camera(const Scene& scene, double aspect, const std::string& f
     if (std::fabs(glm::dot(up, dir)) > 0.999) up = glm::dvec3(0.0, 0.0, -1.0);
     Camera cam;
     cam.view = make_look_at(eye, centre, up);
+    cam.view_close = cam.view;
     cam.znear = std::max(dist - 1.5 * radius, 0.001 * dist);
     cam.zfar = dist + 1.5 * radius;
     cam.yfov_rad = yfov_rad;

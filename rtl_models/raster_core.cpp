@@ -13,11 +13,91 @@ inline int64_t floor_div(int64_t a, int64_t b) {
 }
 }  // namespace
 
+namespace {
+
+SetupResult setup_stochastic(const ClipTriangle& tri, const TileGeometry& geo, TriangleSetup& s,
+                             const DepthGlobals& g, bool defocus6) {
+    s.stochastic = true;
+    s.globals = &g;
+    s.hom = to_homogeneous(tri, geo.width, geo.height);
+    s.fn = make_depth_function(choose_depth_function(tri, defocus6), s.hom, g);
+    for (int i = 0; i < depth_function_coefficients(s.fn.kind); ++i)
+        if (!std::isfinite(s.fn.k[i])) return SetupResult::Degenerate;
+    s.front_facing = true;  // per sample
+    // Screen bounds: a vertex's projection is monotone in t and in each lens
+    // coordinate (linear over linear), so the corners t in {0, 1}, u, v in
+    // {-1, 1} bound it. A vertex at w <= 0 at either end: no bound.
+    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+    bool bounded = true;
+    for (int k = 0; k < 3 && bounded; ++k)
+        for (int end = 0; end < 2 && bounded; ++end) {
+            const glm::dvec3& P = end ? s.hom.close[k] : s.hom.open[k];
+            double c = end ? s.hom.coc_close[k] : s.hom.coc_open[k];
+            if (!(P.z > 0.0)) { bounded = false; break; }
+            for (int su = -1; su <= 1; su += 2)
+                for (int sv = -1; sv <= 1; sv += 2) {
+                    double X = (P.x + c * g.lens_x * su) / P.z, Y = (P.y + c * g.lens_y * sv) / P.z;
+                    x0 = std::min(x0, X); x1 = std::max(x1, X);
+                    y0 = std::min(y0, Y); y1 = std::max(y1, Y);
+                }
+        }
+    if (bounded) {
+        if (!(x0 <= x1) || x1 < 0.0 || y1 < 0.0 || x0 >= geo.width || y0 >= geo.height) return SetupResult::OutsideScreen;
+        s.px0 = int(std::max(0.0, std::floor(x0)));
+        s.px1 = int(std::min(double(geo.width - 1), std::floor(x1)));
+        s.py0 = int(std::max(0.0, std::floor(y0)));
+        s.py1 = int(std::min(double(geo.height - 1), std::floor(y1)));
+    } else {
+        s.px0 = 0; s.px1 = geo.width - 1; s.py0 = 0; s.py1 = geo.height - 1;
+    }
+    return SetupResult::Ok;
+}
+
+}  // namespace
+
+bool stochastic_sample(const TriangleSetup& s, const SamplePattern& pat, DepthFormat fmt, int px, int py, int i,
+                       uint32_t& word) {
+    const SampleTUV q = pat.tuv(px, py, i);
+    const DepthGlobals& g = *s.globals;
+    const double t = q.t, u = q.u, v = q.v;
+    glm::dvec3 P[3];
+    for (int k = 0; k < 3; ++k) {
+        P[k] = s.hom.open[k] + t * (s.hom.close[k] - s.hom.open[k]);
+        double c = s.hom.coc_open[k] + t * (s.hom.coc_close[k] - s.hom.coc_open[k]);
+        P[k].x += c * double(g.lens_x) * u;
+        P[k].y += c * double(g.lens_y) * v;
+    }
+    const double D = glm::dot(P[0], glm::cross(P[1], P[2]));
+    if (!(D != 0.0) || !std::isfinite(D)) return false;
+    // Pixel-homogeneous determinant has the opposite sign of the clip-space one
+    // (the viewport flips y): front facing when D < 0.
+    const bool front = D < 0.0;
+    if (s.state.cull == CullMode::Back && !front) return false;
+    if (s.state.cull == CullMode::Front && front) return false;
+    const double sg = D > 0.0 ? 1.0 : -1.0;
+    const double X = double(pat.sub_x(i)) / kSubpixelScale + px, Y = double(pat.sub_y(i)) / kSubpixelScale + py;
+    for (int k = 0; k < 3; ++k) {
+        glm::dvec3 n = glm::cross(P[(k + 1) % 3], P[(k + 2) % 3]) * sg;
+        double e = n.x * X + n.y * Y + n.z;
+        // Shared edges give exactly negated e for the two triangles; a tie goes
+        // to the triangle whose edge normal points right, or down (top-left).
+        if (e < 0.0 || (e == 0.0 && !(n.x > 0.0 || (n.x == 0.0 && n.y > 0.0)))) return false;
+    }
+    float val = s.fn.eval(float(X), float(Y), q.t, q.u, q.v, g);
+    if (!(val >= 0.0f && val <= 1.0f)) return false;  // depth clip; also rejects NaN
+    word = encode_depth(fmt, val);
+    return true;
+}
+
 SetupResult setup_triangle(const ClipTriangle& tri, const TileGeometry& geo, DepthFormat fmt,
-                           TriangleSetup& s) {
-    if (!tri.is_static()) return SetupResult::NotStatic;
+                           TriangleSetup& s, const DepthGlobals* globals, bool defocus6) {
     s.state = RenderState::from_flags(tri.flags);
     s.draw = tri.draw;
+    s.stochastic = false;
+    if (!tri.is_static()) {
+        if (!globals) return SetupResult::NotStatic;
+        return setup_stochastic(tri, geo, s, *globals, defocus6);
+    }
 
     double X[3], Y[3], v[3];
     int64_t XI[3], YI[3];
@@ -110,6 +190,27 @@ bool rasterize_tile(const TriangleSetup& s, const SamplePattern& pat, const Tile
     int x0 = std::max(tx0, s.px0), x1 = std::min(tx0 + geo.tile_w - 1, s.px1);
     int y0 = std::max(ty0, s.py0), y1 = std::min(ty0 + geo.tile_h - 1, s.py1);
     int covered = 0;
+    if (s.stochastic) {
+        uint32_t lo = UINT32_MAX, hi = 0;
+        for (int py = y0; py <= y1; ++py)
+            for (int px = x0; px <= x1; ++px) {
+                int base = ((py - ty0) * geo.tile_w + (px - tx0)) * spp;
+                for (int i = 0; i < spp; ++i) {
+                    uint32_t w;
+                    if (!stochastic_sample(s, pat, fmt, px, py, mem[i], w)) continue;
+                    out.mask.set(base + i);
+                    ++covered;
+                    uint32_t k = depth_key(fmt, w);
+                    lo = std::min(lo, k);
+                    hi = std::max(hi, k);
+                }
+            }
+        out.covered = covered;
+        out.full = covered == n;
+        out.zmin_key = lo;
+        out.zmax_key = hi;
+        return covered > 0;
+    }
     int64_t minX = INT64_MAX, maxX = INT64_MIN, minY = INT64_MAX, maxY = INT64_MIN;
     if (x0 <= x1 && y0 <= y1) {
         int64_t off[3][16];

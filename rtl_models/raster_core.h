@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "depth_format.h"
+#include "depth_function.h"
 #include "depth_plane.h"
 #include "render_state.h"
 #include "sample_pattern.h"
@@ -57,12 +58,20 @@ struct TriangleSetup {
     RenderState state;
     bool front_facing;
     uint32_t draw;
+    // Moving or defocused triangles (the 5D path): coverage per sample at its
+    // (t, u, v) in double from the vertices, depth from the fp32 descriptor.
+    bool stochastic = false;
+    DepthFunction fn;
+    HomogeneousTriangle hom;
+    const DepthGlobals* globals = nullptr;
 };
 
-// Setup of a static triangle. Returns Ok with `out` filled, or why it produces
-// no samples.
+// Setup of a triangle. Static triangles take the exact integer path; others
+// need the frame's depth globals (nullptr: NotStatic). Returns Ok with `out`
+// filled, or why it produces no samples. defocus6: the 6-coefficient
+// defocus descriptor instead of the 8-coefficient one.
 SetupResult setup_triangle(const ClipTriangle& tri, const TileGeometry& geo, DepthFormat fmt,
-                           TriangleSetup& out);
+                           TriangleSetup& out, const DepthGlobals* globals = nullptr, bool defocus6 = false);
 
 struct SampleMask {
     uint64_t w[kMaxTileSamples / 64];
@@ -96,5 +105,20 @@ inline uint32_t sample_depth_word(const DepthPlane& p, const SamplePattern& pat,
                                   int px, int py, int i) {
     return encode_depth(fmt, p.eval(sample_x(pat, px, i), sample_y(pat, py, i)));
 }
+
+// Either path: the static plane, or the descriptor at the sample's (t, u, v).
+inline uint32_t triangle_sample_word(const TriangleSetup& s, const SamplePattern& pat, DepthFormat fmt,
+                                     int px, int py, int i) {
+    if (!s.stochastic) return sample_depth_word(s.plane, pat, fmt, px, py, i);
+    SampleTUV q = pat.tuv(px, py, i);
+    return encode_depth(fmt, s.fn.eval(sample_x(pat, px, i), sample_y(pat, py, i), q.t, q.u, q.v, *s.globals));
+}
+
+// 5D coverage test of one sample (double precision, from the vertices):
+// inside, facing allowed by the cull mode, and depth inside [0, 1] (the
+// moving triangle is not clipped; this is its near/far clip). On success
+// returns true with the stored word in `word`.
+bool stochastic_sample(const TriangleSetup& s, const SamplePattern& pat, DepthFormat fmt, int px, int py, int i,
+                       uint32_t& word);
 
 }  // namespace stochz

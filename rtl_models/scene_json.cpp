@@ -72,6 +72,7 @@
 // ---------------------------------------------------------------------------
 #include <cmath>
 #include <initializer_list>
+#include <stdexcept>
 #include <limits>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -305,20 +306,56 @@ RenderState read_state(const Reader& r, const json& o, const std::string& p, boo
     return s;
 }
 
-void add_draw(Scene& s, std::shared_ptr<const Mesh> mesh, const glm::dmat4& model, const RenderState& st,
-              const std::string& name) {
-    Draw d;
-    d.mesh = std::move(mesh);
-    d.model = model;
-    d.state = st;
-    d.name = name;
-    s.draws.push_back(std::move(d));
+int read_axis(const Reader& r, const json& o, const std::string& p, const char* k, int def) {
+    const json* j = r.find(o, k);
+    if (!j) return def;
+    const std::string q = Reader::at(p, k);
+    const std::string v = r.string(*j, q);
+    if (v == "x") return 0;
+    if (v == "y") return 1;
+    if (v == "z") return 2;
+    r.fail(q, "unknown axis \"" + v + "\" (expected x, y, z)");
+}
+
+procedural::Deform read_deform(const Reader& r, const json& o, const std::string& p) {
+    r.object(o, p);
+    r.keys(o, p, {"type", "angle_deg", "axis", "toward"});
+    procedural::Deform d;
+    const json* t = r.find(o, "type");
+    if (!t) r.fail(Reader::at(p, "type"), "required key missing");
+    const std::string ty = r.string(*t, Reader::at(p, "type"));
+    if (ty == "twist")
+        d.type = procedural::DeformType::Twist;
+    else if (ty == "bend")
+        d.type = procedural::DeformType::Bend;
+    else
+        r.fail(Reader::at(p, "type"), "unknown deformer \"" + ty + "\" (expected twist, bend)");
+    if (!o.contains("angle_deg")) r.fail(Reader::at(p, "angle_deg"), "required key missing");
+    d.angle_rad = r.num(o, p, "angle_deg", 0.0, -3600.0, false, 3600.0, false) * (kPi / 180.0);
+    d.axis = read_axis(r, o, p, "axis", 1);
+    if (d.type == procedural::DeformType::Twist) {
+        if (o.contains("toward")) r.fail(Reader::at(p, "toward"), "only for type \"bend\"");
+        d.toward = (d.axis + 1) % 3;
+    } else {
+        if (d.angle_rad < -2.0 * kPi || d.angle_rad > 2.0 * kPi)
+            r.fail(Reader::at(p, "angle_deg"), "bend angle must be in [-360, 360]");
+        d.toward = read_axis(r, o, p, "toward", d.axis == 0 ? 1 : 0);
+        if (d.toward == d.axis) r.fail(Reader::at(p, "toward"), "must differ from axis");
+    }
+    return d;
+}
+
+std::vector<double> read_pose(const Reader& r, const json& j, const std::string& p, int bones) {
+    const std::vector<double> v = r.numbers(j, p, size_t(bones));
+    for (size_t i = 0; i < v.size(); ++i)
+        if (std::fabs(v[i]) > 3600.0) r.fail(p + "[" + std::to_string(i) + "]", "angle out of range [-3600, 3600]");
+    return v;
 }
 
 void procedural_object(const Reader& r, const json& o, const std::string& p, const std::string& type,
                        const glm::dmat4& M, const RenderState& st, const std::string& name, Scene& scene) {
     namespace pg = procedural;
-    const std::initializer_list<const char*> common = {"type", "name", "transform", "state"};
+    const std::initializer_list<const char*> common = {"type", "name", "transform", "state", "motion"};
     auto keys = [&](std::initializer_list<const char*> extra) {
         for (auto it = o.begin(); it != o.end(); ++it) {
             bool ok = false;
@@ -335,23 +372,51 @@ void procedural_object(const Reader& r, const json& o, const std::string& p, con
         if (2ull * uint64_t(seg) * uint64_t(rings - 1) > pg::kMaxSphereTriangles)
             r.fail(Reader::at(p, "segments"), "sphere exceeds " + std::to_string(pg::kMaxSphereTriangles) + " triangles");
     };
+    // ---- motion: keys allowed depend on the type ----------------------------
+    const json* mo = r.find(o, "motion");
+    const std::string mp = Reader::at(p, "motion");
+    const bool single = type != "sphere_field";
+    if (mo) {
+        r.object(*mo, mp);
+        for (auto it = mo->begin(); it != mo->end(); ++it) {
+            const std::string& k = it.key();
+            const bool ok = k == "transform_close" || (single && k == "deform") ||
+                            (type == "skinned_tube" && k == "pose_close") ||
+                            (type == "sphere_field" && (k == "speed" || k == "static_fraction" || k == "planar" ||
+                                                        k == "seed"));
+            if (!ok) r.fail(Reader::at(mp, k), "unknown key for type \"" + type + "\"");
+        }
+    }
+    glm::dmat4 M_close = M;
+    if (mo)
+        if (const json* tc = r.find(*mo, "transform_close")) M_close = read_transform(r, *tc, Reader::at(mp, "transform_close"));
+
+    // Draws with object-local model / model_close (identity for single meshes).
+    std::vector<Draw> ds;
+    auto one = [&](std::shared_ptr<const Mesh> m) {
+        Draw d;
+        d.mesh = std::move(m);
+        d.state = st;
+        d.name = name;
+        ds.push_back(std::move(d));
+    };
     if (type == "plane" || type == "grid") {
         keys({"size", "subdivisions"});
         const auto sz = r.sizes(o, p, "size", 2, 10.0);
         const auto n = r.int_pair(o, p, "subdivisions", 1, 1, pg::kMaxGridSubdiv);
         check_quads("subdivisions", n);
-        add_draw(scene, pg::make_plane(sz[0], sz[1], n.first, n.second), M, st, name);
+        one(pg::make_plane(sz[0], sz[1], n.first, n.second));
     } else if (type == "box") {
         keys({"size"});
         const auto sz = r.sizes(o, p, "size", 3, 1.0);
-        add_draw(scene, pg::make_box(glm::dvec3(sz[0], sz[1], sz[2])), M, st, name);
+        one(pg::make_box(glm::dvec3(sz[0], sz[1], sz[2])));
     } else if (type == "sphere") {
         keys({"radius", "segments", "rings"});
         const double rad = r.num(o, p, "radius", 1.0, 0.0, true, HUGE_VAL, false);
         const int seg = int(r.integer(o, p, "segments", 32, 3, pg::kMaxSphereSegments));
         const int rings = int(r.integer(o, p, "rings", 16, 2, pg::kMaxSphereRings));
         check_sphere(seg, rings);
-        add_draw(scene, pg::make_sphere(rad, seg, rings), M, st, name);
+        one(pg::make_sphere(rad, seg, rings));
     } else if (type == "terrain") {
         keys({"size", "resolution", "amplitude", "seed", "octaves"});
         pg::TerrainParams tp;
@@ -365,7 +430,64 @@ void procedural_object(const Reader& r, const json& o, const std::string& p, con
         tp.amplitude = r.num(o, p, "amplitude", 5.0, 0.0, false, HUGE_VAL, false);
         tp.seed = uint32_t(r.integer(o, p, "seed", 1, 0, 4294967295ll));
         tp.octaves = int(r.integer(o, p, "octaves", 4, 1, pg::kMaxTerrainOctaves));
-        add_draw(scene, pg::make_terrain(tp), M, st, name);
+        one(pg::make_terrain(tp));
+    } else if (type == "lathe") {
+        keys({"profile", "segments"});
+        const json* pr = r.find(o, "profile");
+        const std::string q = Reader::at(p, "profile");
+        if (!pr) r.fail(q, "required key missing");
+        if (!pr->is_array()) r.fail(q, std::string("must be an array of [r, y] pairs, got ") + Reader::type_name(*pr));
+        if (pr->size() > pg::kMaxLatheProfile)
+            r.fail(q, "more than " + std::to_string(pg::kMaxLatheProfile) + " points");
+        std::vector<glm::dvec2> prof;
+        for (size_t i = 0; i < pr->size(); ++i) {
+            const auto v = r.numbers((*pr)[i], q + "[" + std::to_string(i) + "]", 2);
+            prof.emplace_back(v[0], v[1]);
+        }
+        const std::string problem = pg::check_lathe_profile(prof);
+        if (!problem.empty()) r.fail(q, problem);
+        const int seg = int(r.integer(o, p, "segments", 32, 3, pg::kMaxLatheSegments));
+        if (2ull * uint64_t(seg) * uint64_t(prof.size() - 2) > pg::kMaxSphereTriangles)
+            r.fail(Reader::at(p, "segments"), "lathe exceeds " + std::to_string(pg::kMaxSphereTriangles) + " triangles");
+        one(pg::make_lathe(prof, seg));
+    } else if (type == "chess_piece") {
+        keys({"piece", "height", "segments", "detail"});
+        const json* pc = r.find(o, "piece");
+        const std::string q = Reader::at(p, "piece");
+        if (!pc) r.fail(q, "required key missing");
+        const std::string ps = r.string(*pc, q);
+        pg::ChessPiece piece;
+        if (!pg::parse_chess_piece(ps, piece))
+            r.fail(q, "unknown piece \"" + ps + "\" (expected pawn, rook, bishop, queen, king)");
+        const double h = r.num(o, p, "height", 1.0, 0.0, true, HUGE_VAL, false);
+        const int seg = int(r.integer(o, p, "segments", 32, 3, pg::kMaxLatheSegments));
+        const int detail = int(r.integer(o, p, "detail", 8, 1, pg::kMaxChessDetail));
+        one(pg::make_chess_piece(piece, h, seg, detail));
+    } else if (type == "skinned_tube") {
+        keys({"length", "radius", "taper", "segments", "rings", "bones", "blend", "bend_axis", "pose"});
+        pg::SkinnedTubeParams tp;
+        tp.length = r.num(o, p, "length", 4.0, 0.0, true, HUGE_VAL, false);
+        tp.radius = r.num(o, p, "radius", 0.4, 0.0, true, HUGE_VAL, false);
+        tp.taper = r.num(o, p, "taper", 0.3, 0.0, false, 1.0, true);
+        tp.segments = int(r.integer(o, p, "segments", 64, 3, pg::kMaxLatheSegments));
+        tp.rings = int(r.integer(o, p, "rings", 64, 1, 4096));
+        if (2ull * uint64_t(tp.segments) * uint64_t(tp.rings + 1) > pg::kMaxSphereTriangles)
+            r.fail(Reader::at(p, "rings"), "tube exceeds " + std::to_string(pg::kMaxSphereTriangles) + " triangles");
+        tp.bones = int(r.integer(o, p, "bones", 3, 1, pg::kMaxTubeBones));
+        tp.blend = r.num(o, p, "blend", 0.5, 0.0, true, 1.0, false);
+        if (const json* ax = r.find(o, "bend_axis")) {
+            tp.bend_axis = r.vec3(*ax, Reader::at(p, "bend_axis"));
+            if (!(glm::length(tp.bend_axis) > 0.0)) r.fail(Reader::at(p, "bend_axis"), "must be non-zero");
+        }
+        std::vector<double> pose(size_t(tp.bones), 0.0);
+        if (const json* ps = r.find(o, "pose")) pose = read_pose(r, *ps, Reader::at(p, "pose"), tp.bones);
+        std::vector<double> pose_close = pose;
+        if (mo)
+            if (const json* pc = r.find(*mo, "pose_close"))
+                pose_close = read_pose(r, *pc, Reader::at(mp, "pose_close"), tp.bones);
+        const auto rest = pg::make_skinned_tube_rest(tp);
+        one(pg::pose_skinned_tube(tp, *rest, pose));
+        if (pose_close != pose) ds.back().mesh_close = pg::pose_skinned_tube(tp, *rest, pose_close);
     } else if (type == "sphere_field") {
         keys({"count", "seed", "region", "radius", "segments", "rings"});
         pg::SphereFieldParams sp;
@@ -398,15 +520,114 @@ void procedural_object(const Reader& r, const json& o, const std::string& p, con
         sp.segments = int(r.integer(o, p, "segments", 16, 3, pg::kMaxSphereSegments));
         sp.rings = int(r.integer(o, p, "rings", 8, 2, pg::kMaxSphereRings));
         check_sphere(sp.segments, sp.rings);
-        auto draws = pg::make_sphere_field(sp, st, name);
-        for (auto& d : draws) {
-            d.model = M * d.model;
-            scene.draws.push_back(std::move(d));
+        if (mo && (mo->contains("speed") || mo->contains("static_fraction") || mo->contains("planar") ||
+                   mo->contains("seed"))) {
+            pg::SphereFieldMotion& m = sp.motion;
+            m.enabled = true;
+            const json* spd = r.find(*mo, "speed");
+            const std::string q = Reader::at(mp, "speed");
+            if (!spd) r.fail(q, "required key missing (with static_fraction, planar or seed)");
+            if (spd->is_number()) {
+                m.speed_min = m.speed_max = r.number(*spd, q);
+            } else if (spd->is_array()) {
+                const auto v = r.numbers(*spd, q, 2);
+                m.speed_min = v[0];
+                m.speed_max = v[1];
+            } else {
+                r.fail(q, std::string("must be a number or [min, max], got ") + Reader::type_name(*spd));
+            }
+            if (!(m.speed_min >= 0.0) || m.speed_min > m.speed_max) r.fail(q, "need 0 <= min <= max");
+            m.static_fraction = r.num(*mo, mp, "static_fraction", 0.0, 0.0, false, 1.0, false);
+            m.planar = r.boolean(*mo, mp, "planar", false);
+            m.seed = uint32_t(r.integer(*mo, mp, "seed", 1, 0, 4294967295ll));
         }
+        ds = pg::make_sphere_field(sp, st, name);
     } else {
-        r.fail(Reader::at(p, "type"),
-               "unknown object type \"" + type + "\" (expected plane, grid, box, sphere, terrain, sphere_field)");
+        r.fail(Reader::at(p, "type"), "unknown object type \"" + type +
+                                          "\" (expected plane, grid, box, sphere, terrain, sphere_field, lathe, "
+                                          "chess_piece, skinned_tube)");
     }
+
+    // ---- place, deform ----------------------------------------------------------
+    const json* df = mo ? r.find(*mo, "deform") : nullptr;
+    for (auto& d : ds) {
+        d.model = M * d.model;
+        d.model_close = M_close * d.model_close;
+        d.rigid_motion = d.model_close != d.model;
+        if (df) {
+            const std::string q = Reader::at(mp, "deform");
+            const pg::Deform def = read_deform(r, *df, q);
+            try {
+                d.mesh_close = pg::apply_deform(d.mesh_close ? *d.mesh_close : *d.mesh, def);
+            } catch (const std::invalid_argument& e) {
+                std::string w = e.what();
+                if (w.compare(0, 8, "deform: ") == 0) w = w.substr(8);
+                r.fail(q, w);
+            }
+        }
+        if (d.mesh_close && d.mesh_close->positions == d.mesh->positions) d.mesh_close.reset();
+        scene.draws.push_back(std::move(d));
+    }
+}
+
+// Thin lens: aperture radius, focus distance (or a point to focus on), aspect.
+struct LensSpec {
+    Lens lens;
+    bool has_focus_point = false;
+    glm::dvec3 focus_point{0.0};
+};
+
+LensSpec read_lens(const Reader& r, const json& o, const std::string& p) {
+    r.object(o, p);
+    r.keys(o, p, {"aperture_radius", "f_number", "focal_length", "focus_distance", "focus_point", "aspect"});
+    LensSpec s;
+    const bool ar = o.contains("aperture_radius"), fn = o.contains("f_number"), fl = o.contains("focal_length");
+    if (ar && (fn || fl))
+        r.fail(Reader::at(p, fn ? "f_number" : "focal_length"), "not allowed together with aperture_radius");
+    if (fn != fl) r.fail(Reader::at(p, fn ? "focal_length" : "f_number"), "required with " +
+                                                                               std::string(fn ? "f_number" : "focal_length"));
+    if (ar) s.lens.aperture_radius = r.num(o, p, "aperture_radius", 0.0, 0.0, false, HUGE_VAL, false);
+    if (fn) {
+        const double N = r.num(o, p, "f_number", 1.0, 0.0, true, HUGE_VAL, false);
+        const double f = r.num(o, p, "focal_length", 1.0, 0.0, true, HUGE_VAL, false);
+        s.lens.aperture_radius = f / (2.0 * N);
+        if (!std::isfinite(s.lens.aperture_radius)) r.fail(Reader::at(p, "focal_length"), "aperture is not finite");
+    }
+    if (o.contains("focus_distance") && o.contains("focus_point"))
+        r.fail(Reader::at(p, "focus_point"), "not allowed together with focus_distance");
+    if (o.contains("focus_distance")) s.lens.focus_distance = r.num(o, p, "focus_distance", 0.0, 0.0, true, HUGE_VAL, false);
+    if (const json* fp = r.find(o, "focus_point")) {
+        s.focus_point = r.vec3(*fp, Reader::at(p, "focus_point"));
+        s.has_focus_point = true;
+    }
+    if (s.lens.aperture_radius > 0.0 && !o.contains("focus_distance") && !s.has_focus_point)
+        r.fail(Reader::at(p, "focus_distance"), "required when the aperture is > 0 (or give focus_point)");
+    s.lens.aspect = r.num(o, p, "aspect", 1.0, 0.0, true, HUGE_VAL, false);
+    return s;
+}
+
+// Resolves a focus point against the camera at shutter open.
+void apply_lens(const Reader& r, const LensSpec& ls, const std::string& p, Camera& cam) {
+    cam.lens = ls.lens;
+    if (ls.has_focus_point) {
+        const double d = -(cam.view * glm::dvec4(ls.focus_point, 1.0)).z;
+        if (!(d > 0.0) || !std::isfinite(d)) r.fail(Reader::at(p, "focus_point"), "not in front of the camera");
+        cam.lens.focus_distance = d;
+    }
+}
+
+// position / target / up of an explicit camera pose.
+struct Pose {
+    glm::dvec3 eye, target, up;
+};
+
+glm::dmat4 pose_view(const Reader& r, const Pose& s, const std::string& p) {
+    const glm::dvec3 dir = s.target - s.eye;
+    if (!(glm::length(dir) > 0.0)) r.fail(Reader::at(p, "target"), "must differ from " + Reader::at(p, "position"));
+    if (!(glm::length(s.up) > 0.0)) r.fail(Reader::at(p, "up"), "must be non-zero");
+    if (!(glm::length(glm::cross(glm::normalize(dir), glm::normalize(s.up))) > 1e-9))
+        r.fail(Reader::at(p, "up"), "parallel to the view direction");
+    return make_look_at(s.eye, s.target, s.up);
 }
 
 }  // namespace
@@ -415,7 +636,7 @@ Scene load_scene_json_text(const std::string& text, const std::string& base_dir,
     const Reader r(file);
     const json root = parse_json_strict(text, file);
     r.object(root, "");
-    r.keys(root, "", {"name", "description", "width", "height", "camera", "objects"});
+    r.keys(root, "", {"name", "description", "width", "height", "shutter", "camera", "objects"});
 
     Scene scene;
     scene.source = file;
@@ -426,42 +647,60 @@ Scene load_scene_json_text(const std::string& text, const std::string& base_dir,
     scene.height = int(r.integer(root, "", "height", 360, 1, 16384));
     const double aspect = double(scene.width) / double(scene.height);
 
+    // ---- shutter ------------------------------------------------------------------
+    if (const json* sh = r.find(root, "shutter")) {
+        r.object(*sh, "shutter");
+        r.keys(*sh, "shutter", {"open", "close"});
+        scene.shutter_open = r.num(*sh, "shutter", "open", 0.0, -HUGE_VAL, false, HUGE_VAL, false);
+        scene.shutter_close = r.num(*sh, "shutter", "close", scene.shutter_open, -HUGE_VAL, false, HUGE_VAL, false);
+        if (!(scene.shutter_close >= scene.shutter_open)) r.fail("shutter.close", "must be >= shutter.open");
+    }
+
     // ---- camera (parsed before objects so its errors come first) ------------
     const json* cam = r.find(root, "camera");
     bool cam_explicit = false, cam_gltf = false;
     int cam_gltf_index = -1, cam_gltf_object = -1;
     Camera explicit_cam;
+    LensSpec lens;
     if (cam) {
         r.object(*cam, "camera");
         if (cam->contains("gltf")) {
-            r.keys(*cam, "camera", {"gltf", "object"});
+            r.keys(*cam, "camera", {"gltf", "object", "lens"});
             cam_gltf = true;
             cam_gltf_index = int(r.integer((*cam)["gltf"], "camera.gltf", 0, std::numeric_limits<int32_t>::max()));
             cam_gltf_object = int(r.integer(*cam, "camera", "object", -1, 0, std::numeric_limits<int32_t>::max()));
         } else {
-            r.keys(*cam, "camera", {"position", "target", "up", "yfov_deg", "znear", "zfar"});
+            r.keys(*cam, "camera", {"position", "target", "up", "yfov_deg", "znear", "zfar", "close", "lens"});
             if (!cam->contains("position")) r.fail("camera.position", "required key missing");
             if (!cam->contains("target")) r.fail("camera.target", "required key missing");
-            const glm::dvec3 eye = r.vec3((*cam)["position"], "camera.position");
-            const glm::dvec3 target = r.vec3((*cam)["target"], "camera.target");
-            glm::dvec3 up(0.0, 1.0, 0.0);
-            if (const json* u = r.find(*cam, "up")) up = r.vec3(*u, "camera.up");
+            Pose open;
+            open.eye = r.vec3((*cam)["position"], "camera.position");
+            open.target = r.vec3((*cam)["target"], "camera.target");
+            open.up = glm::dvec3(0.0, 1.0, 0.0);
+            if (const json* u = r.find(*cam, "up")) open.up = r.vec3(*u, "camera.up");
             const double yfov = r.num(*cam, "camera", "yfov_deg", 45.0, 0.0, true, 180.0, true) * (kPi / 180.0);
             const double zn = r.num(*cam, "camera", "znear", 0.1, 0.0, true, HUGE_VAL, false);
             const double zf = r.num(*cam, "camera", "zfar", 0.0, 0.0, false, HUGE_VAL, false);
             if (zf != 0.0 && !(zf > zn)) r.fail("camera.zfar", "must be 0 (infinite) or > znear");
-            const glm::dvec3 dir = target - eye;
-            if (!(glm::length(dir) > 0.0)) r.fail("camera.target", "must differ from camera.position");
-            if (!(glm::length(up) > 0.0)) r.fail("camera.up", "must be non-zero");
-            if (!(glm::length(glm::cross(glm::normalize(dir), glm::normalize(up))) > 1e-9))
-                r.fail("camera.up", "parallel to the view direction");
-            explicit_cam.view = make_look_at(eye, target, up);
+            explicit_cam.view = pose_view(r, open, "camera");
+            explicit_cam.view_close = explicit_cam.view;
+            if (const json* cl = r.find(*cam, "close")) {
+                r.object(*cl, "camera.close");
+                r.keys(*cl, "camera.close", {"position", "target", "up"});
+                Pose close = open;
+                if (const json* v = r.find(*cl, "position")) close.eye = r.vec3(*v, "camera.close.position");
+                if (const json* v = r.find(*cl, "target")) close.target = r.vec3(*v, "camera.close.target");
+                if (const json* v = r.find(*cl, "up")) close.up = r.vec3(*v, "camera.close.up");
+                explicit_cam.view_close = pose_view(r, close, "camera.close");
+            }
+            explicit_cam.moving = explicit_cam.view_close != explicit_cam.view;
             explicit_cam.proj = make_perspective_d3d(yfov, aspect, zn, zf);
             explicit_cam.znear = zn;
             explicit_cam.zfar = zf;
             explicit_cam.yfov_rad = yfov;
             cam_explicit = true;
         }
+        if (const json* l = r.find(*cam, "lens")) lens = read_lens(r, *l, "camera.lens");
     }
 
     // ---- objects -------------------------------------------------------------
@@ -488,17 +727,39 @@ Scene load_scene_json_text(const std::string& text, const std::string& base_dir,
         std::string name;
         if (const json* n = r.find(o, "name")) name = r.string(*n, p + ".name");
         if (gl) {
-            r.keys(o, p, {"gltf", "name", "transform", "state"});
+            r.keys(o, p, {"gltf", "name", "transform", "state", "motion", "animation"});
             const std::string rel = r.string(*gl, p + ".gltf");
             if (rel.empty()) r.fail(p + ".gltf", "empty path");
             const std::string path = join_path(base_dir, rel);
             GltfOptions go;
             go.root = M;
+            if (const json* mo = r.find(o, "motion")) {
+                r.object(*mo, p + ".motion");
+                r.keys(*mo, p + ".motion", {"transform_close"});
+                if (const json* tc = r.find(*mo, "transform_close"))
+                    go.root_close = read_transform(r, *tc, p + ".motion.transform_close");
+            }
+            if (const json* an = r.find(o, "animation")) {
+                const std::string q = p + ".animation";
+                if (an->is_boolean())
+                    go.animation = an->get<bool>() ? kAllAnimations : kNoAnimation;
+                else if (an->is_string()) {
+                    go.animation_name = an->get<std::string>();
+                    if (go.animation_name.empty()) r.fail(q, "empty animation name");
+                } else if (an->is_number_integer())
+                    go.animation = int(r.integer(*an, q, 0, std::numeric_limits<int32_t>::max()));
+                else
+                    r.fail(q, std::string("must be an index, a name or a boolean, got ") + Reader::type_name(*an));
+            }
+            go.time_open = scene.shutter_open;
+            go.time_close = scene.shutter_close;
             go.state = st;
             go.cull_override = cull_set;
             go.name_prefix = name.empty() ? file_stem(path) : name;
             try {
                 gltf_results[i] = append_gltf(path, go, scene);
+            } catch (const GltfOptionError& e) {
+                throw input_error(file, p + ".animation", path + ": " + e.detail);
             } catch (const InputError& e) {
                 throw input_error(file, p + ".gltf", e.what());
             }
@@ -544,6 +805,7 @@ Scene load_scene_json_text(const std::string& text, const std::string& base_dir,
     } else {
         scene.camera = auto_frame_camera(scene, aspect, file);
     }
+    apply_lens(r, lens, "camera.lens", scene.camera);
     return scene;
 }
 

@@ -38,6 +38,7 @@ json default_config_json() {
           {"tile_height", c.raster.tile_height},
           {"tile_samples", c.raster.tile_samples},
           {"tile_split", c.raster.tile_split},
+          {"defocus_coefficients", c.raster.defocus_coefficients},
           {"samples_per_cycle", c.raster.samples_per_cycle},
           {"setup_cycles", c.raster.setup_cycles},
           {"fifo_depth", c.raster.fifo_depth}}},
@@ -216,6 +217,9 @@ Config parse_config(const json& cfg, const std::string& file) {
     if (!pow2(c.raster.tile_height)) throw input_error(file, "raster.tile_height", "must be a power of two");
     c.raster.tile_samples = uint32_t(r.u("raster.tile_samples", 0, 16));
     c.raster.tile_split = r.s("raster.tile_split", {"time", "lens"}, {"time", "lens"});
+    c.raster.defocus_coefficients = uint32_t(r.u("raster.defocus_coefficients", 6, 8));
+    if (c.raster.defocus_coefficients != 6 && c.raster.defocus_coefficients != 8)
+        throw input_error(file, "raster.defocus_coefficients", "must be 8 or 6");
     c.raster.samples_per_cycle = uint32_t(r.u("raster.samples_per_cycle", 1, 4096));
     c.raster.setup_cycles = uint32_t(r.u("raster.setup_cycles", 0, 10000));
     c.raster.fifo_depth = uint32_t(r.u("raster.fifo_depth", 1, 4096));

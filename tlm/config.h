@@ -48,6 +48,7 @@ struct Config {
         uint32_t tile_width = 8, tile_height = 8;
         uint32_t tile_samples = 0;         // n samples a pixel in a tile; 0 = spp
         std::string tile_split = "time";   // how n < spp splits a pixel's samples: time | lens
+        uint32_t defocus_coefficients = 8; // 8 (Paper III Eq. 32) or 6 (its addendum, corrected)
         uint32_t samples_per_cycle = 16;
         uint32_t setup_cycles = 2;
         uint32_t fifo_depth = 8;

@@ -68,6 +68,9 @@ void GeometryFrontEnd::report(nlohmann::json& st) const {
     st["frontend.clip.trivially_rejected"] = stats_.clip.trivially_rejected;
     st["frontend.clip.clipped"] = stats_.clip.clipped;
     st["frontend.non_finite_dropped"] = stats_.non_finite;
+    st["frontend.moving_unclipped"] = stats_.moving;
+    st["frontend.moving_rejected"] = stats_.moving_rejected;
+    st["frontend.defocused"] = stats_.defocused;
     st["frontend.quantum_syncs"] = syncs_;
 }
 

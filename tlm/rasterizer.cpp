@@ -8,8 +8,9 @@ namespace stochz {
 using namespace sc_core;
 
 Rasterizer::Rasterizer(sc_module_name name, const Config& cfg, const SamplePattern& pattern,
-                       const TileGeometry& geo)
+                       const TileGeometry& geo, const DepthGlobals& globals)
     : sc_module(name), triangles_in("triangles_in"), tiles_out("tiles_out"), pattern_(pattern), geo_(geo),
+      globals_(globals), defocus6_(cfg.raster.defocus_coefficients == 6),
       format_(cfg.depth.format), timed_(cfg.timed()), clock_mhz_(cfg.timing.clock_mhz),
       samples_per_cycle_(cfg.raster.samples_per_cycle),
       setup_time_(cycles(cfg.raster.setup_cycles, cfg.timing.clock_mhz)),
@@ -22,7 +23,7 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
     const sc_time accepted = timed_ ? pipe_.accept(now + delay) : now;
     sc_time t = timed_ ? pipe_.issue(accepted, out_free_) + setup_time_ : now;
     ++in_;
-    SetupResult res = setup_triangle(txn.tri, geo_, format_, setup_);
+    SetupResult res = setup_triangle(txn.tri, geo_, format_, setup_, &globals_, defocus6_);
     if (res != SetupResult::Ok) {
         switch (res) {
             case SetupResult::Culled: ++culled_; break;
@@ -31,9 +32,8 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
             case SetupResult::NotStatic: ++not_static_; break;
             default: break;
         }
-        if (res == SetupResult::NotStatic)
-            throw std::logic_error("moving or defocused triangle reached the static rasterizer");
     } else {
+        ++by_kind_[setup_.stochastic ? int(setup_.fn.kind) : 0];
         bool any = false;
         const int tx0 = setup_.px0 / geo_.tile_w, tx1 = setup_.px1 / geo_.tile_w;
         const int ty0 = setup_.py0 / geo_.tile_h, ty1 = setup_.py1 / geo_.tile_h;
@@ -80,6 +80,9 @@ void Rasterizer::report(nlohmann::json& st) const {
     st["raster.tiles_visited"] = tiles_visited_;
     st["raster.tiles_out"] = tiles_out_;
     st["raster.samples_covered"] = samples_covered_;
+    // Triangles by the path (depth-function descriptor) they took.
+    for (int k = 0; k < kDepthFunctionKinds; ++k)
+        st[std::string("raster.triangles_by_function.") + depth_function_name(DepthFunctionKind(k))] = by_kind_[k];
 }
 
 }  // namespace stochz

@@ -19,8 +19,9 @@ public:
     PipeTargetSocket<TriangleTxn> triangles_in;
     PipeInitiatorSocket<TileTxn> tiles_out;
 
+    // globals: the frame's depth-function constants (moving and defocused triangles).
     Rasterizer(sc_core::sc_module_name name, const Config& cfg, const SamplePattern& pattern,
-               const TileGeometry& geo);
+               const TileGeometry& geo, const DepthGlobals& globals = DepthGlobals{});
     void report(nlohmann::json& stats) const;
     sc_time last_retire() const { return pipe_.last_retire(); }
 
@@ -29,6 +30,9 @@ private:
 
     const SamplePattern& pattern_;
     TileGeometry geo_;
+    DepthGlobals globals_;
+    bool defocus6_;
+    uint64_t by_kind_[kDepthFunctionKinds] = {};
     DepthFormat format_;
     bool timed_;
     double clock_mhz_;

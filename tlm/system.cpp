@@ -4,6 +4,7 @@
 #include <cstring>
 #include <memory>
 
+#include "rtl_models/frontend_core.h"
 #include "rtl_models/hash.h"
 #include "rtl_models/tile_table.h"
 #include "tlm/cache_block.h"
@@ -46,6 +47,7 @@ struct Top : sc_module {
     TileGeometry geo;
     MemoryMap map;
     SamplePattern pattern;
+    DepthGlobals globals;
     Memory memory;
     MemoryBus bus;
     CodecUnit codec;
@@ -57,6 +59,7 @@ struct Top : sc_module {
 
     Top(sc_module_name n, const Scene& scene, const Config& cfg, const TileGeometry& g)
         : sc_module(n), geo(g), map(g), pattern(int(cfg.scene.spp), cfg.scene.seed),
+          globals(scene_depth_globals(scene, cfg.depth.format)),
           memory("memory", map.end, sc_time(cfg.memory.latency_ns, SC_NS)),
           bus("bus", map, cfg.memory.transaction_bytes, cfg.memory.bytes_per_cycle, cfg.memory.clock_mhz,
               cfg.timed()),
@@ -66,7 +69,7 @@ struct Top : sc_module {
           tile_table_cache("tile_table_cache", cfg.cache.tile_table, cfg.timing.clock_mhz, cfg.timed(),
                            cfg.memory.transaction_bytes),
           depth_unit("depth_unit", cfg, map, pattern, geo), hiz("hiz", cfg, map),
-          raster("rasterizer", cfg, pattern, geo), frontend("frontend", scene, cfg) {
+          raster("rasterizer", cfg, pattern, geo, globals), frontend("frontend", scene, cfg) {
         frontend.triangles_out.bind(raster.triangles_in);
         raster.tiles_out.bind(hiz.tiles_in);
         hiz.tiles_out.bind(depth_unit.tiles_in);
@@ -192,8 +195,8 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     flat["scene.height"] = geo.height;
     flat["scene.spp"] = geo.spp;
     flat["scene.seed"] = cfg.scene.seed;
-    flat["scene.effects.motion"] = false;
-    flat["scene.effects.defocus"] = false;
+    flat["scene.effects.motion"] = scene.has_motion();
+    flat["scene.effects.defocus"] = scene.has_defocus();
     flat["frame.simulated_ns"] = cfg.timed() ? top->frontend.frame_end().to_seconds() * 1e9 : 0.0;
     flat["frame.wall_s"] = wall;
     flat["frame.tiles"] = top->map.tile_count;

@@ -1,0 +1,236 @@
+#include "depth_function.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace stochz {
+
+const char* depth_function_name(DepthFunctionKind k) {
+    static const char* n[kDepthFunctionKinds] = {"static_plane", "translation", "vertex_motion",
+                                                 "defocus8", "defocus6", "motion_defocus"};
+    return n[int(k)];
+}
+
+int depth_function_coefficients(DepthFunctionKind k) {
+    static const int n[kDepthFunctionKinds] = {5, 5, 13, 8, 6, 18};
+    return n[int(k)];
+}
+
+DepthGlobals make_depth_globals(const glm::dmat4& P, double c0, double c1, double xi, int W, int H,
+                                DepthFormat fmt) {
+    DepthGlobals g;
+    // clip z = P[2][2] z_view + P[3][2], w = -z_view  =>  z = a w + b.
+    double a = -P[2][2], b = P[3][2];
+    if (is_complementary(fmt)) { a = 1.0 - a; b = -b; }
+    g.a = float(a);
+    g.b = float(b);
+    g.c0 = float(c0);
+    g.c1 = float(c1);
+    g.lens_x = float(0.5 * W);
+    g.lens_y = float(-0.5 * H * xi);
+    return g;
+}
+
+HomogeneousTriangle to_homogeneous(const ClipTriangle& t, int W, int H) {
+    HomogeneousTriangle h;
+    for (int k = 0; k < 3; ++k) {
+        auto conv = [&](const glm::vec4& p) {
+            double w = p.w;
+            return glm::dvec3((double(p.x) + w) * 0.5 * W, (w - double(p.y)) * 0.5 * H, w);
+        };
+        h.open[k] = conv(t.open[k]);
+        h.close[k] = conv(t.close[k]);
+        h.coc_open[k] = t.coc_open[k];
+        h.coc_close[k] = t.coc_close[k];
+    }
+    return h;
+}
+
+namespace {
+inline double det3(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) { return glm::dot(a, glm::cross(b, c)); }
+
+// Scale numerator and denominator together so the largest denominator
+// coefficient is 1: the ratio is unchanged and fp32 stays in range for huge
+// or tiny coordinates.
+void normalise(double* num, int nn, double* den, int nd) {
+    double m = 0;
+    for (int i = 0; i < nd; ++i) m = std::max(m, std::abs(den[i]));
+    if (!(m > 0) || !std::isfinite(m)) return;
+    int e;
+    std::frexp(m, &e);
+    double s = std::ldexp(1.0, -e);  // a power of two: no rounding
+    for (int i = 0; i < nn; ++i) num[i] *= s;
+    for (int i = 0; i < nd; ++i) den[i] *= s;
+}
+}  // namespace
+
+DepthFunction make_depth_function(DepthFunctionKind kind, const HomogeneousTriangle& h, const DepthGlobals& g) {
+    DepthFunction f;
+    f.kind = kind;
+    const glm::dvec3* A = h.open;
+    glm::dvec3 B[3] = {h.close[0] - A[0], h.close[1] - A[1], h.close[2] - A[2]};
+    auto sum_cross = [](const glm::dvec3* P, const glm::dvec3* Q) {
+        return glm::cross(P[0], Q[1]) + glm::cross(P[1], Q[2]) + glm::cross(P[2], Q[0]);
+    };
+    switch (kind) {
+        case DepthFunctionKind::StaticPlane:
+            break;  // static triangles carry a DepthPlane (depth_plane.h)
+        case DepthFunctionKind::Translation: {
+            // Motion vectors agree to fp32 rounding (choose_depth_function): use their mean.
+            glm::dvec3 m = (B[0] + B[1] + B[2]) / 3.0;
+            glm::dvec3 n = sum_cross(A, A);
+            double num[3] = {n.x, n.y, n.z};
+            double den[2] = {det3(A[0], A[1], A[2]), glm::dot(m, n)};
+            normalise(num, 3, den, 2);
+            for (int i = 0; i < 3; ++i) f.k[i] = float(num[i]);
+            f.k[3] = float(den[0]);
+            f.k[4] = float(den[1]);
+            break;
+        }
+        case DepthFunctionKind::VertexMotion: {
+            glm::dvec3 n0 = sum_cross(A, A), n1 = sum_cross(A, B) + sum_cross(B, A), n2 = sum_cross(B, B);
+            double num[9] = {n0.x, n0.y, n0.z, n1.x, n1.y, n1.z, n2.x, n2.y, n2.z};
+            double den[4] = {det3(A[0], A[1], A[2]),
+                             det3(B[0], A[1], A[2]) + det3(A[0], B[1], A[2]) + det3(A[0], A[1], B[2]),
+                             det3(A[0], B[1], B[2]) + det3(B[0], A[1], B[2]) + det3(B[0], B[1], A[2]),
+                             det3(B[0], B[1], B[2])};
+            normalise(num, 9, den, 4);
+            for (int i = 0; i < 9; ++i) f.k[i] = float(num[i]);
+            for (int i = 0; i < 4; ++i) f.k[9 + i] = float(den[i]);
+            break;
+        }
+        case DepthFunctionKind::Defocus8:
+        case DepthFunctionKind::Defocus6: {
+            glm::dvec3 n = sum_cross(A, A);
+            const double lx = g.lens_x, ly = g.lens_y, c0 = g.c0, c1 = g.c1;
+            double num[5] = {n.x, n.y, n.z, -c1 * lx * n.x, -c1 * ly * n.y};
+            double den[3] = {det3(A[0], A[1], A[2]), c0 * lx * n.x, c0 * ly * n.y};
+            normalise(num, 5, den, 3);
+            if (kind == DepthFunctionKind::Defocus8) {
+                for (int i = 0; i < 5; ++i) f.k[i] = float(num[i]);
+                for (int i = 0; i < 3; ++i) f.k[5 + i] = float(den[i]);
+            } else {
+                for (int i = 0; i < 3; ++i) f.k[i] = float(num[i]);
+                for (int i = 0; i < 3; ++i) f.k[3 + i] = float(den[i]);
+            }
+            break;
+        }
+        case DepthFunctionKind::MotionDefocus:
+            for (int v = 0; v < 3; ++v)
+                for (int c = 0; c < 3; ++c) {
+                    f.k[v * 3 + c] = float(h.open[v][c]);
+                    f.k[9 + v * 3 + c] = float(h.close[v][c]);
+                }
+            break;
+    }
+    return f;
+}
+
+float DepthFunction::eval(float x, float y, float t, float u, float v, const DepthGlobals& g) const {
+    float N, D;
+    switch (kind) {
+        case DepthFunctionKind::Translation:
+            N = k[0] * x + k[1] * y + k[2];
+            D = k[3] + k[4] * t;
+            break;
+        case DepthFunctionKind::VertexMotion: {
+            float nx = k[0] + t * (k[3] + t * k[6]);
+            float ny = k[1] + t * (k[4] + t * k[7]);
+            float nz = k[2] + t * (k[5] + t * k[8]);
+            N = nx * x + ny * y + nz;
+            D = k[9] + t * (k[10] + t * (k[11] + t * k[12]));
+            break;
+        }
+        case DepthFunctionKind::Defocus8:
+            N = k[0] * x + k[1] * y + k[2] + k[3] * u + k[4] * v;
+            D = k[5] + k[6] * u + k[7] * v;
+            break;
+        case DepthFunctionKind::Defocus6: {
+            float mu = -g.c1 * g.lens_x * k[0], mv = -g.c1 * g.lens_y * k[1];
+            N = k[0] * x + k[1] * y + k[2] + mu * u + mv * v;
+            D = k[3] + k[4] * u + k[5] * v;
+            break;
+        }
+        case DepthFunctionKind::MotionDefocus: {
+            // Vertices at (t, u, v), moved so the sample sits at the origin
+            // (x' = x_p - x w, y' = y_p - y w; a shear of determinant 1): then
+            // N = sum of (P'_i x P'_j).z and D = det(P'), with far less
+            // cancellation than evaluating n . (x, y, 1) with large terms.
+            float P[3][3];
+            for (int i = 0; i < 3; ++i) {
+                for (int c = 0; c < 3; ++c) P[i][c] = k[i * 3 + c] + t * (k[9 + i * 3 + c] - k[i * 3 + c]);
+                float c = g.c0 + g.c1 * P[i][2];
+                P[i][0] += c * g.lens_x * u;
+                P[i][1] += c * g.lens_y * v;
+                P[i][0] -= x * P[i][2];
+                P[i][1] -= y * P[i][2];
+            }
+            N = 0;
+            for (int i = 0; i < 3; ++i) {
+                const float* a = P[i];
+                const float* b = P[(i + 1) % 3];
+                N += a[0] * b[1] - a[1] * b[0];
+            }
+            float cx = P[1][1] * P[2][2] - P[1][2] * P[2][1];
+            float cy = P[1][2] * P[2][0] - P[1][0] * P[2][2];
+            float cz = P[1][0] * P[2][1] - P[1][1] * P[2][0];
+            D = P[0][0] * cx + P[0][1] * cy + P[0][2] * cz;
+            break;
+        }
+        default:
+            return std::nanf("");
+    }
+    float q = N / D;
+    return g.a + g.b * q;
+}
+
+DepthFunctionKind choose_depth_function(const ClipTriangle& t, bool defocus6) {
+    bool moving = false, lens = false;
+    for (int i = 0; i < 3; ++i) {
+        moving = moving || t.open[i] != t.close[i];
+        lens = lens || t.coc_open[i] != 0.0f || t.coc_close[i] != 0.0f;
+    }
+    if (moving && lens) return DepthFunctionKind::MotionDefocus;
+    if (lens) return defocus6 ? DepthFunctionKind::Defocus6 : DepthFunctionKind::Defocus8;
+    // Equal motion vectors (x, y, w; z follows from w) up to the rounding of the
+    // fp32 record (8 ulps of the coordinates): translation.
+    bool equal = true;
+    for (int i = 1; i < 3 && equal; ++i)
+        for (int c : {0, 1, 3}) {
+            double di = double(t.close[i][c]) - double(t.open[i][c]);
+            double d0 = double(t.close[0][c]) - double(t.open[0][c]);
+            double mag = std::max({std::abs(double(t.open[i][c])), std::abs(double(t.close[i][c])),
+                                   std::abs(double(t.open[0][c])), std::abs(double(t.close[0][c])), 1e-30});
+            equal = equal && std::abs(di - d0) <= 8.0 * mag * 0x1p-24;
+        }
+    return equal ? DepthFunctionKind::Translation : DepthFunctionKind::VertexMotion;
+}
+
+long double reference_depth(const ClipTriangle& t, const DepthGlobals& g, int W, int H, long double x, long double y,
+                            long double tt, long double u, long double v, bool complementary) {
+    const long double xi = -(long double)g.lens_y / (0.5L * H);
+    long double P[3][3], z[3];
+    for (int k = 0; k < 3; ++k) {
+        long double c[4];
+        for (int i = 0; i < 4; ++i) c[i] = (long double)t.open[k][i] + tt * ((long double)t.close[k][i] - t.open[k][i]);
+        long double coc = (long double)t.coc_open[k] + tt * ((long double)t.coc_close[k] - t.coc_open[k]);
+        long double cx = c[0] + coc * u, cy = c[1] + coc * xi * v, w = c[3];
+        P[k][0] = (cx + w) * 0.5L * W;
+        P[k][1] = (w - cy) * 0.5L * H;
+        P[k][2] = w;
+        z[k] = c[2];
+    }
+    long double num = 0, den = 0;
+    for (int k = 0; k < 3; ++k) {
+        const long double* a = P[(k + 1) % 3];
+        const long double* b = P[(k + 2) % 3];
+        long double ex = a[1] * b[2] - a[2] * b[1], ey = a[2] * b[0] - a[0] * b[2], ez = a[0] * b[1] - a[1] * b[0];
+        long double e = ex * x + ey * y + ez;
+        num += e * z[k];
+        den += e * P[k][2];
+    }
+    long double d = num / den;
+    return complementary ? 1.0L - d : d;
+}
+
+}  // namespace stochz
