@@ -62,8 +62,10 @@ std::string check_sampler(const Sampler& s) {
     return "";
 }
 
-glm::dquat slerp_shortest(const glm::dquat& q0, const glm::dquat& q1_in, double s) {
-    glm::dquat q1 = q1_in;
+glm::dquat slerp_shortest(const glm::dquat& q0_in, const glm::dquat& q1_in, double s) {
+    const double l0 = glm::length(q0_in), l1 = glm::length(q1_in);
+    const glm::dquat q0 = l0 > 0.0 ? q0_in / l0 : glm::dquat(1.0, 0.0, 0.0, 0.0);
+    glm::dquat q1 = l1 > 0.0 ? q1_in / l1 : glm::dquat(1.0, 0.0, 0.0, 0.0);
     double d = glm::dot(q0, q1);
     if (d < 0.0) {
         q1 = -q1;

@@ -52,9 +52,9 @@ std::string check_sampler(const Sampler& s);
 void sample(const Sampler& s, double t, double* out);
 std::vector<double> sample(const Sampler& s, double t);
 
-// Shortest-path spherical interpolation of unit quaternions (q1 is negated
-// when dot(q0, q1) < 0); the result is normalised. Nearly parallel inputs
-// fall back to a normalised lerp.
+// Shortest-path spherical interpolation of quaternions (normalised first;
+// q1 is negated when dot(q0, q1) < 0); the result is normalised. Nearly
+// parallel inputs fall back to a normalised lerp.
 glm::dquat slerp_shortest(const glm::dquat& q0, const glm::dquat& q1, double s);
 
 // glTF x, y, z, w array <-> glm quaternion.

@@ -25,22 +25,44 @@ SetupResult setup_stochastic(const ClipTriangle& tri, const TileGeometry& geo, T
         if (!std::isfinite(s.fn.k[i])) return SetupResult::Degenerate;
     s.front_facing = true;  // per sample
     // Screen bounds: a vertex's projection is monotone in t and in each lens
-    // coordinate (linear over linear), so the corners t in {0, 1}, u, v in
-    // {-1, 1} bound it. A vertex at w <= 0 at either end: no bound.
+    // coordinate (linear over linear), so over a time interval the corners
+    // (interval ends, u, v in {-1, 1}) bound it. The triangle's bounds are
+    // kept per time bucket (a cheap per-sample reject) and their union is the
+    // bounding box. A vertex at w <= 0 at a bucket end: no bound.
+    auto vertex_at = [&](int k, double t, glm::dvec3& P, double& c) {
+        P = s.hom.open[k] + t * (s.hom.close[k] - s.hom.open[k]);
+        c = s.hom.coc_open[k] + t * (s.hom.coc_close[k] - s.hom.coc_open[k]);
+    };
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
     bool bounded = true;
-    for (int k = 0; k < 3 && bounded; ++k)
-        for (int end = 0; end < 2 && bounded; ++end) {
-            const glm::dvec3& P = end ? s.hom.close[k] : s.hom.open[k];
-            double c = end ? s.hom.coc_close[k] : s.hom.coc_open[k];
-            if (!(P.z > 0.0)) { bounded = false; break; }
-            for (int su = -1; su <= 1; su += 2)
-                for (int sv = -1; sv <= 1; sv += 2) {
-                    double X = (P.x + c * g.lens_x * su) / P.z, Y = (P.y + c * g.lens_y * sv) / P.z;
-                    x0 = std::min(x0, X); x1 = std::max(x1, X);
-                    y0 = std::min(y0, Y); y1 = std::max(y1, Y);
-                }
+    for (int b = 0; b < TriangleSetup::kTimeBuckets; ++b) {
+        double bx0 = 1e300, bx1 = -1e300, by0 = 1e300, by1 = -1e300;
+        bool bb = true;
+        for (int k = 0; k < 3 && bb; ++k)
+            for (int end = 0; end < 2 && bb; ++end) {
+                glm::dvec3 P;
+                double c;
+                vertex_at(k, double(b + end) / TriangleSetup::kTimeBuckets, P, c);
+                if (!(P.z > 0.0)) { bb = false; break; }
+                for (int su = -1; su <= 1; su += 2)
+                    for (int sv = -1; sv <= 1; sv += 2) {
+                        double X = (P.x + c * g.lens_x * su) / P.z, Y = (P.y + c * g.lens_y * sv) / P.z;
+                        bx0 = std::min(bx0, X); bx1 = std::max(bx1, X);
+                        by0 = std::min(by0, Y); by1 = std::max(by1, Y);
+                    }
+            }
+        if (!bb) {
+            bounded = false;
+            bx0 = by0 = -1e30; bx1 = by1 = 1e30;
         }
+        // Widen by a pixel so float rounding of the box never rejects a covered sample.
+        s.bucket_box[b][0] = float(bx0 - 1.0);
+        s.bucket_box[b][1] = float(by0 - 1.0);
+        s.bucket_box[b][2] = float(bx1 + 1.0);
+        s.bucket_box[b][3] = float(by1 + 1.0);
+        x0 = std::min(x0, bx0); x1 = std::max(x1, bx1);
+        y0 = std::min(y0, by0); y1 = std::max(y1, by1);
+    }
     if (bounded) {
         if (!(x0 <= x1) || x1 < 0.0 || y1 < 0.0 || x0 >= geo.width || y0 >= geo.height) return SetupResult::OutsideScreen;
         s.px0 = int(std::max(0.0, std::floor(x0)));
@@ -60,6 +82,13 @@ bool stochastic_sample(const TriangleSetup& s, const SamplePattern& pat, DepthFo
     const SampleTUV q = pat.tuv(px, py, i);
     const DepthGlobals& g = *s.globals;
     const double t = q.t, u = q.u, v = q.v;
+    {
+        int b = std::min(TriangleSetup::kTimeBuckets - 1, int(q.t * TriangleSetup::kTimeBuckets));
+        const float* bx = s.bucket_box[b];
+        const float X = float(px) + float(pat.sub_x(i)) * (1.0f / kSubpixelScale);
+        const float Y = float(py) + float(pat.sub_y(i)) * (1.0f / kSubpixelScale);
+        if (X < bx[0] || X > bx[2] || Y < bx[1] || Y > bx[3]) return false;
+    }
     glm::dvec3 P[3];
     for (int k = 0; k < 3; ++k) {
         P[k] = s.hom.open[k] + t * (s.hom.close[k] - s.hom.open[k]);

@@ -23,6 +23,13 @@ SamplePattern::SamplePattern(int spp, uint64_t seed) : spp_(spp), seed_(seed) {
     for (int i = 0; i < spp; ++i) lens_cell_[i] = (i * mult) % spp;
     gx_ = spp == 2 ? 2 : spp == 8 ? 4 : spp == 16 ? 4 : spp == 4 ? 2 : 1;
     gy_ = spp / gx_;
+    t0_.resize(spp); a0_.resize(spp); b0_.resize(spp);
+    tw_ = 1.0 / spp; aw_ = 2.0 / gx_; bw_ = 2.0 / gy_;
+    for (int i = 0; i < spp; ++i) {
+        t0_[i] = double(time_stratum(i)) / spp;
+        a0_[i] = 2.0 * double(lens_cell_[i] % gx_) / gx_ - 1.0;
+        b0_[i] = 2.0 * double(lens_cell_[i] / gx_) / gy_ - 1.0;
+    }
     if (spp == 1) {  // the pixel centre, as the contract's convention
         sub_x_[0] = sub_y_[0] = kSubpixelScale / 2;
         return;
@@ -44,21 +51,17 @@ SamplePattern::SamplePattern(int spp, uint64_t seed) : spp_(spp), seed_(seed) {
 SampleTUV SamplePattern::tuv(int px, int py, int i) const {
     uint64_t h = mix64(seed_ ^ mix64((uint64_t(uint32_t(py)) << 32) | uint32_t(px)));
     uint64_t hs = mix64(h + uint64_t(i) * 0x9e37u);
-    auto unit = [](uint64_t bits) { return double(bits & 0xffffff) / double(1 << 24); };
+    constexpr double k24 = 1.0 / double(1 << 24);
     SampleTUV s;
-    s.t = float((double(time_stratum(i)) + unit(hs)) / double(spp_));
-    // Jittered point in the sample's lens cell of the square [0, 1]^2 ...
-    int c = lens_cell_[i];
-    double a = 2.0 * (double(c % gx_) + unit(hs >> 24)) / double(gx_) - 1.0;
-    double b = 2.0 * (double(c / gx_) + unit(hs >> 40)) / double(gy_) - 1.0;
-    // ... mapped to the unit disk by Shirley-Chiu's concentric map (keeps strata).
-    double r, phi;
-    const double q = 0.78539816339744830962;  // pi / 4
-    if (a == 0.0 && b == 0.0) { r = 0.0; phi = 0.0; }
-    else if (std::abs(a) > std::abs(b)) { r = a; phi = q * (b / a); }
-    else { r = b; phi = 2.0 * q - q * (a / b); }
-    s.u = float(r * std::cos(phi));
-    s.v = float(r * std::sin(phi));
+    // Jittered inside the sample's time stratum ...
+    s.t = float(t0_[i] + double(hs & 0xffffff) * k24 * tw_);
+    // ... and inside its lens cell of the square [-1, 1]^2 ...
+    double a = a0_[i] + double((hs >> 24) & 0xffffff) * k24 * aw_;
+    double b = b0_[i] + double((hs >> 40) & 0xffffff) * k24 * bw_;
+    // ... mapped to the unit disk by the elliptical grid map (continuous, keeps
+    // the strata as disk regions, two square roots instead of a sine and cosine).
+    s.u = float(a * std::sqrt(1.0 - 0.5 * b * b));
+    s.v = float(b * std::sqrt(1.0 - 0.5 * a * a));
     return s;
 }
 

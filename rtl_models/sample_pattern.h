@@ -7,7 +7,7 @@
 // pixel, index) inside strata fixed by the sample index:
 //   sample s has time stratum time_stratum(s) = s: t in [s/spp, (s+1)/spp);
 //   and lens cell lens_cell(s) (a fixed scramble of s) on a gx x gy grid of
-//   the lens square, mapped to the unit disk (concentric map).
+//   the lens square, mapped to the unit disk (elliptical grid map).
 // Tiles that split a pixel's samples into groups (w x h x n tiles, Paper III
 // Fig. 1) group them by time stratum or by lens region; the sample set itself
 // never depends on the tile layout. The same seed gives the same set for every
@@ -44,6 +44,9 @@ private:
     uint64_t seed_;
     std::vector<int> sub_x_, sub_y_, lens_cell_;
     int gx_ = 1, gy_ = 1;
+    // Per-index constants of tuv(): stratum origins and sizes (no divisions per sample).
+    std::vector<double> t0_, a0_, b0_;
+    double tw_ = 1, aw_ = 2, bw_ = 2;
 };
 
 uint64_t mix64(uint64_t x);  // splitmix64 finaliser

@@ -8,8 +8,17 @@
 //   "description": string                 free text, ignored
 //   "width":       integer in [1, 16384]  default 640
 //   "height":      integer in [1, 16384]  default 360
+//   "shutter":     {"open": s, "close": s} animation times (seconds, finite)
+//                  the shutter spans; close >= open; default open 0, close =
+//                  open. They select glTF animation times only: procedural
+//                  motion below is given directly as the state at close.
 //   "camera":      camera object          default: auto-frame (see below)
 //   "objects":     array of objects (required; may be empty only with a camera)
+//
+// Motion over the shutter: every object and the camera has a state at
+// shutter open (the usual keys) and at shutter close ("motion", "close",
+// glTF animation); the pipeline moves vertices linearly in clip space in
+// between. Anything not given at close equals its open state.
 //
 // camera, explicit form:
 //   "position": [x, y, z]   (required) eye
@@ -18,24 +27,47 @@
 //   "yfov_deg": number in (0, 180), default 45
 //   "znear":    number > 0, default 0.1
 //   "zfar":     number, 0 or > znear; default 0 (0 = infinite far plane)
+//   "close":    {"position", "target", "up"} pose at shutter close; each key
+//               defaults to the open one (moving camera)
+//   "lens":     lens object (default: pinhole)
 // camera, from a glTF object:
 //   "gltf":   integer >= 0  index into that glTF file's cameras[]; the first
 //             node using it in scene traversal gives the pose (object
-//             transform applied). aspectRatio of the camera if given, else
+//             transform applied; its animation, if any, gives the pose at
+//             close). aspectRatio of the camera if given, else
 //             width/height. Orthographic cameras: error (not supported).
 //   "object": integer       index into "objects" of a gltf object; default:
 //             the first gltf object
-// camera absent: look at the centre of the world bounds of all geometry from
-//   direction (1, 0.8, 1.6), yfov 45 deg, at the distance where the bounding
-//   sphere fits (+5%); znear = max(dist - 1.5 r, 0.001 dist), zfar = dist + 1.5 r.
+//   "lens":   lens object (default: pinhole)
+// camera absent: look at the centre of the world bounds of all geometry
+//   (over the shutter) from direction (1, 0.8, 1.6), yfov 45 deg, at the
+//   distance where the bounding sphere fits (+5%);
+//   znear = max(dist - 1.5 r, 0.001 dist), zfar = dist + 1.5 r.
+// lens (thin lens, thesis Eq. 10-12; fixed over the shutter):
+//   "aperture_radius": number >= 0, world units           [0 = pinhole]
+//   or "f_number": N > 0 with "focal_length": f > 0 (world units):
+//       aperture_radius = f / (2 N)
+//   "focus_distance": number > 0, view-space distance of the plane in focus
+//   or "focus_point": [x, y, z], focus_distance = its view depth at open
+//   (one of the two is required when the aperture is > 0)
+//   "aspect": number > 0, lens aspect xi (vertical / horizontal radius) [1]
 //
 // objects[i]: exactly one of "type" (procedural) or "gltf" (file), plus
 //   "name":      string (default "objects[i]:<type>" / file stem)
-//   "transform": transform object (default identity)
+//   "transform": transform object (default identity): model at shutter open
 //   "state":     state object
+//   "motion":    motion object (below; default: static)
 // glTF object:
 //   "gltf": string, path of a .gltf/.glb (relative to the scene JSON's
 //           directory, or absolute). Draw order: glTF scene traversal order.
+//   "animation": integer index into the file's animations[], a name, true
+//           (all animations, the default) or false (none: the file's static
+//           pose). Channels are evaluated at shutter.open and shutter.close
+//           (times clamp to each sampler's keyframe range); with all
+//           animations, later ones override earlier ones on the same target.
+//           Skins and morph targets are always applied (see gltf_loader.h).
+//   "motion": {"transform_close": transform} extra root transform at close
+//           (rigid motion of the whole file; default: "transform")
 // procedural objects ("type" and its parameters; defaults in brackets):
 //   "plane" | "grid": XZ plane at y = 0 facing +y, centred.
 //       "size": number or [sx, sz] (> 0) [10]; "subdivisions": int or [nx, nz] [1]
@@ -51,8 +83,47 @@
 //       uniform in "region": {"min": [x,y,z], "max": [x,y,z]}
 //       [{-10,0,-10},{10,2,10}], radius uniform in "radius": number or
 //       [min, max] [[0.5, 1]], "seed" [1], "segments" [16], "rings" [8]
+//   "lathe": surface of revolution about +y. "profile" (required): 3..4096
+//       [r, y] points from a point on the axis (r = 0) at the bottom, through
+//       points with r > 0, to a point on the axis at the top, going
+//       counter-clockwise around the cross-section (outward faces);
+//       "segments" (3..4096) [32] -> 2*segments*(points-2) triangles
+//   "chess_piece": Staunton-like lathe standing on y = 0. "piece" (required):
+//       "pawn"|"rook"|"bishop"|"queen"|"king"; "height" (> 0) [1];
+//       "segments" (3..4096) [32]; "detail" (1..256) [8] points per arc
+//   "skinned_tube": dense capped tube along +y from the origin, linear-blend
+//       skinned to a chain of equal bones (the papers' hard case: per-vertex
+//       motion). "length" [4], "radius" [0.4] (> 0), "taper" [0, 1) [0.3]
+//       (tip radius = radius * (1 - taper)), "segments" (3..4096) [64],
+//       "rings" (1..4096) [64], "bones" (1..8) [3], "blend" (0, 1] [0.5]
+//       (fraction of a bone over which neighbours blend, smoothstep
+//       weights), "bend_axis" [0, 0, 1] (joints turn about it), "pose":
+//       degrees per joint, one per bone, [all 0] (joint b sits at
+//       y = b * length / bones; children follow parents)
+//       -> 2*segments*(rings+1) triangles (256 x 191: 98,304)
 //   Limits: grid axes <= 4096 subdivisions, <= 4M quads; sphere segments and
-//   rings <= 4096, <= 4M triangles; whole scene <= 64M triangles.
+//   rings <= 4096, <= 4M triangles (lathes and tubes likewise); whole scene
+//   <= 64M triangles.
+// motion (state at shutter close; keys allowed depend on the type):
+//   "transform_close": transform; model at close [= "transform"] (all types;
+//       for sphere_field it moves the whole field)
+//   "deform": per-vertex motion of one mesh (every type but sphere_field):
+//       {"type": "twist"|"bend" (required), "angle_deg" (required; total
+//        angle at close over the mesh's extent along the axis; twist in
+//        [-3600, 3600], bend in [-360, 360]), "axis": "x"|"y"|"z" [y] (twist
+//        axis / bend spine: the line through the object-space origin),
+//        "toward": "x"|"y"|"z" (bend only, != axis) [x, or y if axis is x]}.
+//       The open mesh is undeformed; parameter s = (p.axis - lo) / (hi - lo)
+//       over the mesh's bounds: twist rotates by angle * s about the axis
+//       (right-handed); bend turns the spine into an arc of the same length
+//       turning by angle towards +toward. Applied after "pose_close".
+//   "pose_close": skinned_tube joint angles at close (degrees, one per bone)
+//   sphere_field only: "speed": number or [min, max] (>= 0; required with
+//       the keys below) world units each moving sphere travels over the
+//       shutter, uniform in the range; "static_fraction" [0, 1] [0] chance
+//       that a sphere stays still; "planar" boolean [false]: directions
+//       uniform on the XZ circle instead of the unit sphere; "seed" [1].
+//       Positions at open do not depend on these keys.
 // transform (model = T * R * S):
 //   "translate": [x, y, z]
 //   "rotate_deg": [rx, ry, rz]  degrees; R = Rz * Ry * Rx (X applied first)

@@ -11,6 +11,7 @@
 #include <stb_image_write.h>
 
 #include "rtl_models/errors.h"
+#include "rtl_models/frontend_core.h"
 #include "rtl_models/sample_pattern.h"
 
 namespace stochz {
@@ -127,15 +128,25 @@ void write_outputs(const OutputOptions& o, const Scene& scene, const Config& cfg
             std::vector<uint32_t> words(r.triangles.size() * kTriangleRecordWords);
             for (size_t i = 0; i < r.triangles.size(); ++i) pack_triangle_record(r.triangles[i], &words[i * kTriangleRecordWords]);
             write_file(staging / "triangles.bin", words.data(), words.size() * 4);
-            json shutter = {{"view", mat_json(scene.camera.view)}, {"projection", mat_json(scene.camera.proj)},
-                            {"coc_c0", 0.0}, {"coc_c1", 0.0}};
+            // The lens is fixed over the shutter; the camera pose may move.
+            LensCoefficients lens = lens_coefficients(scene.camera);
+            auto shutter = [&](const glm::dmat4& view, double time) {
+                return json{{"view", mat_json(view)}, {"projection", mat_json(scene.camera.proj)},
+                            {"coc_c0", lens.c0}, {"coc_c1", lens.c1}, {"time_s", time}};
+            };
             json tj = {{"count", r.triangles.size()},
                        {"record_words", kTriangleRecordWords},
                        {"depth_format", format_name(cfg.depth.format)},
                        {"clear_value", is_complementary(cfg.depth.format) ? 0.0 : 1.0},
-                       {"lens_aspect", 1.0},
-                       {"shutter_open", shutter},
-                       {"shutter_close", shutter}};
+                       {"lens_aspect", lens.xi},
+                       {"lens", {{"aperture_radius", scene.camera.lens.aperture_radius},
+                                 {"focus_distance", scene.camera.lens.focus_distance},
+                                 {"aspect", scene.camera.lens.aspect}}},
+                       {"coc_note", "c = coc_c0 + coc_c1 * w in clip x units, signed (negative in front of the focus plane); "
+                                    "a sample at lens (u, v) sees x += c u, y += c lens_aspect v"},
+                       {"shutter_open", shutter(scene.camera.view, scene.shutter_open)},
+                       {"shutter_close", shutter(scene.camera.moving ? scene.camera.view_close : scene.camera.view,
+                                                 scene.shutter_close)}};
             write_text(staging / "triangles.json", tj.dump(2) + "\n");
         }
         if (o.dump_samples) {
