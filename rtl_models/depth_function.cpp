@@ -21,6 +21,7 @@ DepthGlobals make_depth_globals(const glm::dmat4& P, double c0, double c1, doubl
     DepthGlobals g;
     // clip z = P[2][2] z_view + P[3][2], w = -z_view  =>  z = a w + b.
     double a = -P[2][2], b = P[3][2];
+    g.near_w = a != 0.0 ? -b / a : 0.0;
     if (is_complementary(fmt)) { a = 1.0 - a; b = -b; }
     g.a = float(a);
     g.b = float(b);

@@ -47,6 +47,7 @@ struct DepthGlobals {
     float a = 0, b = 0;            // v = a + b N / D (already flipped for complementary formats)
     float c0 = 0, c1 = 0;          // clip-space circle of confusion c = c0 + c1 w (signed)
     float lens_x = 0, lens_y = 0;  // pixel-homogeneous shear a unit lens coordinate gives: W/2, -xi H/2
+    double near_w = 0;             // clip w where clip z = 0 (the near plane); visible points have w >= near_w
 };
 
 // From the projection (clip z = a w + b), the lens and the viewport.

@@ -33,33 +33,58 @@ SetupResult setup_stochastic(const ClipTriangle& tri, const TileGeometry& geo, T
         P = s.hom.open[k] + t * (s.hom.close[k] - s.hom.open[k]);
         c = s.hom.coc_open[k] + t * (s.hom.coc_close[k] - s.hom.coc_open[k]);
     };
+    // Only points in front of the near plane (w >= near_w) can pass the
+    // per-sample depth clip. A vertex contributes its projection at the
+    // bucket ends where it is in front; an edge that crosses w = near_w
+    // contributes the point where it does, whose x_p lies between its
+    // vertices' x_p (linear in t, so between the bucket ends' values) and
+    // whose w is near_w. Every bucket is thereby bounded.
+    const double wn = g.near_w > 0.0 ? g.near_w * (1.0 - 1e-9) : 0.0;
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
     bool bounded = true;
     for (int b = 0; b < TriangleSetup::kTimeBuckets; ++b) {
         double bx0 = 1e300, bx1 = -1e300, by0 = 1e300, by1 = -1e300;
         bool bb = true;
-        for (int k = 0; k < 3 && bb; ++k)
-            for (int end = 0; end < 2 && bb; ++end) {
-                glm::dvec3 P;
-                double c;
-                vertex_at(k, double(b + end) / TriangleSetup::kTimeBuckets, P, c);
-                if (!(P.z > 0.0)) { bb = false; break; }
-                for (int su = -1; su <= 1; su += 2)
-                    for (int sv = -1; sv <= 1; sv += 2) {
-                        double X = (P.x + c * g.lens_x * su) / P.z, Y = (P.y + c * g.lens_y * sv) / P.z;
-                        bx0 = std::min(bx0, X); bx1 = std::max(bx1, X);
-                        by0 = std::min(by0, Y); by1 = std::max(by1, Y);
-                    }
-            }
+        auto add = [&](double xp, double yp, double w, double c) {
+            for (int su = -1; su <= 1; su += 2)
+                for (int sv = -1; sv <= 1; sv += 2) {
+                    double X = (xp + c * g.lens_x * su) / w, Y = (yp + c * g.lens_y * sv) / w;
+                    bx0 = std::min(bx0, X); bx1 = std::max(bx1, X);
+                    by0 = std::min(by0, Y); by1 = std::max(by1, Y);
+                }
+        };
+        glm::dvec3 P[3][2];
+        double C[3][2];
+        for (int k = 0; k < 3; ++k)
+            for (int end = 0; end < 2; ++end) vertex_at(k, double(b + end) / TriangleSetup::kTimeBuckets, P[k][end], C[k][end]);
+        for (int k = 0; k < 3; ++k)
+            for (int end = 0; end < 2; ++end)
+                if (P[k][end].z >= wn && P[k][end].z > 0.0) add(P[k][end].x, P[k][end].y, P[k][end].z, C[k][end]);
+        for (int k = 0; k < 3 && bb; ++k) {
+            int j = (k + 1) % 3;
+            double wlo = std::min({P[k][0].z, P[k][1].z, P[j][0].z, P[j][1].z});
+            double whi = std::max({P[k][0].z, P[k][1].z, P[j][0].z, P[j][1].z});
+            if (!(wlo < wn && whi >= wn)) continue;  // the edge never crosses the near plane here
+            if (!(wn > 0.0)) { bb = false; break; }
+            double xl = std::min({P[k][0].x, P[k][1].x, P[j][0].x, P[j][1].x});
+            double xh = std::max({P[k][0].x, P[k][1].x, P[j][0].x, P[j][1].x});
+            double yl = std::min({P[k][0].y, P[k][1].y, P[j][0].y, P[j][1].y});
+            double yh = std::max({P[k][0].y, P[k][1].y, P[j][0].y, P[j][1].y});
+            double cn = double(g.c0) + double(g.c1) * wn;  // the lens shear at w = near_w
+            add(xl, yl, wn, cn);
+            add(xh, yh, wn, cn);
+            add(xl, yh, wn, cn);
+            add(xh, yl, wn, cn);
+        }
         if (!bb) {
             bounded = false;
             bx0 = by0 = -1e30; bx1 = by1 = 1e30;
         }
         // Widen by a pixel so float rounding of the box never rejects a covered sample.
-        s.bucket_box[b][0] = float(bx0 - 1.0);
-        s.bucket_box[b][1] = float(by0 - 1.0);
-        s.bucket_box[b][2] = float(bx1 + 1.0);
-        s.bucket_box[b][3] = float(by1 + 1.0);
+        s.bucket_box[b][0] = float(std::max(bx0 - 1.0, -1e30));
+        s.bucket_box[b][1] = float(std::max(by0 - 1.0, -1e30));
+        s.bucket_box[b][2] = float(std::min(bx1 + 1.0, 1e30));
+        s.bucket_box[b][3] = float(std::min(by1 + 1.0, 1e30));
         x0 = std::min(x0, bx0); x1 = std::max(x1, bx1);
         y0 = std::min(y0, by0); y1 = std::max(y1, by1);
     }
@@ -219,6 +244,7 @@ bool rasterize_tile(const TriangleSetup& s, const SamplePattern& pat, const Tile
     int x0 = std::max(tx0, s.px0), x1 = std::min(tx0 + geo.tile_w - 1, s.px1);
     int y0 = std::max(ty0, s.py0), y1 = std::min(ty0 + geo.tile_h - 1, s.py1);
     int covered = 0;
+    out.tested = (x0 <= x1 && y0 <= y1) ? (x1 - x0 + 1) * (y1 - y0 + 1) * spp : 0;
     if (s.stochastic) {
         uint32_t lo = UINT32_MAX, hi = 0;
         for (int py = y0; py <= y1; ++py)

@@ -85,6 +85,7 @@ struct SampleMask {
 struct TileCoverage {
     int tile_x = 0, tile_y = 0, group = 0;
     int covered = 0;                 // samples covered
+    int tested = 0;                  // samples whose coverage was evaluated (bbox part of the tile)
     bool full = false;               // every sample of the tile covered
     SampleMask mask;
     uint32_t zmin_key = 0, zmax_key = 0;  // exact bounds of the covered samples' order keys

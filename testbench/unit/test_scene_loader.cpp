@@ -131,13 +131,18 @@ void append_pod(std::string& buf, std::initializer_list<T> vals) {
     for (T v : vals) buf.append(reinterpret_cast<const char*>(&v), sizeof(T));
 }
 
-std::string temp_path(const std::string& name) {
-    return ::testing::TempDir() + "stochz_scene_" + std::to_string(::getpid()) + "_" + name;
-}
+// Temp files are removed when the test process exits.
+struct TempFiles {
+    std::set<std::string> paths;
+    ~TempFiles() {
+        for (const auto& p : paths) std::remove(p.c_str());
+    }
+} g_temp_files;
 
 std::string write_temp(const std::string& name, const std::string& text) {
-    const std::string p = temp_path(name);
+    const std::string p = ::testing::TempDir() + "stochz_scene_" + std::to_string(::getpid()) + "_" + name;
     std::ofstream(p, std::ios::binary) << text;
+    g_temp_files.paths.insert(p);
     return p;
 }
 
@@ -731,6 +736,85 @@ TEST(SceneBadInput, EveryFileGivesOneLineInputError) {
         {"scene_number_overflow.json", "overflow"},
         {"scene_unknown_extension.txt", "unknown scene file extension"},
         {"scene_no_extension", "unknown scene file extension"},
+        {"anim_bad_interpolation.gltf", "animations[0].samplers[0].interpolation: invalid value \"SMOOTH\""},
+        {"anim_bad_path.gltf", "animations[0].channels[0].target.path: invalid value \"position\""},
+        {"anim_cubicspline_one_key.gltf", "animations[0].samplers[0].output: accessors[2] CUBICSPLINE needs at least"},
+        {"anim_duplicate_target.gltf", "animations[0].channels[1].target: nodes[0] translation is animated by"},
+        {"anim_input_not_float.gltf", "animations[0].samplers[0].input: accessors[1]: componentType UNSIGNED_SHORT not allowed"},
+        {"anim_input_not_scalar.gltf", "animations[0].samplers[0].input: accessors[1] has type VEC2, animation"},
+        {"anim_matrix_node.gltf", "animations[0].channels[0].target.node: nodes[0] has a matrix; animated"},
+        {"anim_nan_output.gltf", "animations[0].samplers[0].output: accessors[2] element 1 component 0"},
+        {"anim_negative_time.gltf", "animations[0].samplers[0].input: keyframe time 0 = -1 is negative"},
+        {"anim_output_count.gltf", "animations[0].samplers[0].output: accessors[2] has 6 output values,"},
+        {"anim_rotation_vec3.gltf", "animations[0].samplers[0].output: accessors[2] has type VEC3, rotation"},
+        {"anim_sampler_out_of_range.gltf", "animations[0].channels[0].sampler: index 3 out of range"},
+        {"anim_times_not_increasing.gltf", "animations[0].samplers[0].input: keyframe times must be strictly"},
+        {"anim_translation_short.gltf", "animations[0].samplers[0].output: accessors[2]: componentType SHORT not allowed"},
+        {"anim_weights_output_count.gltf", "animations[0].samplers[0].output: accessors[4] has count 2, LINEAR"},
+        {"anim_weights_without_targets.gltf", "animations[0].channels[0].target.path: weights: nodes[0] has no mesh with morph targets"},
+        {"anim_zero_quaternion_key.gltf", "animations[0].samplers[0].output: accessors[2] rotation keyframe 1 is"},
+        {"morph_node_weights_length.gltf", "nodes[0].weights: has 1 elements, meshes[0] has"},
+        {"morph_target_count_mismatch.gltf", "meshes[0].primitives[1].targets: has 1 morph targets, primitives[0] has 2"},
+        {"morph_target_vertex_count.gltf", "meshes[0].primitives[0].targets[0].POSITION: accessors[2] has count 2, POSITION has 3"},
+        {"morph_weights_length.gltf", "meshes[0].weights: has 3 elements, the mesh"},
+        {"scene_camera_close_target_is_position.json", "camera.close.target: must differ from camera.close.position"},
+        {"scene_camera_close_unknown_key.json", "camera.close.fov: unknown key"},
+        {"scene_camera_close_up_parallel.json", "camera.close.up: parallel to the view direction"},
+        {"scene_chess_piece_detail.json", "objects[0].detail: value 0 out of range [1, 256]"},
+        {"scene_chess_piece_missing.json", "objects[0].piece: required key missing"},
+        {"scene_chess_piece_unknown.json", "objects[0].piece: unknown piece \"knight\""},
+        {"scene_deform_bad_axis.json", "objects[0].motion.deform.axis: unknown axis \"w\""},
+        {"scene_deform_bad_type.json", "objects[0].motion.deform.type: unknown deformer \"wobble\""},
+        {"scene_deform_bend_too_far.json", "objects[0].motion.deform.angle_deg: bend angle must be in [-360, 360]"},
+        {"scene_deform_flat_axis.json", "objects[0].motion.deform: the mesh has no extent"},
+        {"scene_deform_missing_angle.json", "objects[0].motion.deform.angle_deg: required key missing"},
+        {"scene_deform_sphere_field.json", "objects[0].motion.deform: unknown key for type \"sphere_field\""},
+        {"scene_deform_toward_equals_axis.json", "objects[0].motion.deform.toward: must differ from axis"},
+        {"scene_gltf_animation_index.json", "animation index 2 out of range (2 animations)"},
+        {"scene_gltf_animation_name.json", "no animation named \"walk\" (the file has \"slide\", \"lift\")"},
+        {"scene_gltf_animation_type.json", "objects[0].animation: must be an index, a"},
+        {"scene_gltf_bad_animation_file.json", "samplers[0].input: keyframe times must be strictly increasing"},
+        {"scene_gltf_motion_unknown_key.json", "objects[0].motion.deform: unknown key"},
+        {"scene_lathe_profile_not_pairs.json", "objects[0].profile[1]: must have 2 elements, got 3"},
+        {"scene_lathe_profile_open.json", "objects[0].profile: first point must be on the axis"},
+        {"scene_lathe_profile_short.json", "objects[0].profile: needs at least 3 points, got 2"},
+        {"scene_lens_aspect_zero.json", "camera.lens.aspect: value 0 out of range"},
+        {"scene_lens_both_forms.json", "camera.lens.f_number: not allowed together with aperture_radius"},
+        {"scene_lens_f_number_without_focal_length.json", "camera.lens.focal_length: required with f_number"},
+        {"scene_lens_f_number_zero.json", "camera.lens.f_number: value 0 out of range"},
+        {"scene_lens_focus_both.json", "camera.lens.focus_point: not allowed together with focus_distance"},
+        {"scene_lens_focus_missing.json", "camera.lens.focus_distance: required when the aperture is > 0"},
+        {"scene_lens_focus_point_behind.json", "camera.lens.focus_point: not in front of the camera"},
+        {"scene_lens_focus_zero.json", "camera.lens.focus_distance: value 0 out of range"},
+        {"scene_lens_negative_aperture.json", "camera.lens.aperture_radius: value -0.1 out of range [0.0, inf]"},
+        {"scene_lens_unknown_key.json", "camera.lens.radius: unknown key"},
+        {"scene_motion_not_object.json", "objects[1].motion: must be an object, got an array"},
+        {"scene_motion_transform_close_bad.json", "objects[1].motion.transform_close.scale: must be non-zero"},
+        {"scene_motion_unknown_key.json", "objects[1].motion.translate: unknown key for type \"sphere\""},
+        {"scene_pose_close_without_tube.json", "objects[0].motion.pose_close: unknown key for type \"box\""},
+        {"scene_shutter_close_before_open.json", "shutter.close: must be >= shutter.open"},
+        {"scene_shutter_string.json", "shutter.open: must be a number, got a string"},
+        {"scene_shutter_unknown_key.json", "shutter.length: unknown key"},
+        {"scene_skinned_tube_bones.json", "objects[0].bones: value 9 out of range [1, 8]"},
+        {"scene_skinned_tube_pose_close_length.json", "objects[0].motion.pose_close: must have 2 elements, got 3"},
+        {"scene_skinned_tube_pose_length.json", "objects[0].pose: must have 3 elements, got 2"},
+        {"scene_skinned_tube_taper.json", "objects[0].taper: value 1.0 out of range [0.0, 1.0)"},
+        {"scene_sphere_field_motion_no_speed.json", "objects[0].motion.speed: required key missing"},
+        {"scene_sphere_field_negative_speed.json", "objects[0].motion.speed: need 0 <= min <= max"},
+        {"scene_sphere_field_speed_range.json", "objects[0].motion.speed: need 0 <= min <= max"},
+        {"scene_sphere_field_static_fraction.json", "objects[0].motion.static_fraction: value 1.5 out of range [0.0, 1.0]"},
+        {"skin_ibm_count.gltf", "skins[0].inverseBindMatrices: accessors[4] has count 1 <"},
+        {"skin_ibm_not_mat4.gltf", "skins[0].inverseBindMatrices: accessors[4] has type MAT3, inverseBindMatrices"},
+        {"skin_joint_node_out_of_range.gltf", "skins[0].joints[1]: index 7 out of range"},
+        {"skin_joint_out_of_range.gltf", "meshes[0].primitives[0].attributes.JOINTS_0: joint index 5 >= joints"},
+        {"skin_joint_two_parents.gltf", "skins[0].joints[1]: nodes[2] has several parents; its"},
+        {"skin_joints_count_mismatch.gltf", "meshes[0].primitives[0].attributes.JOINTS_0: accessors[4] has count 2, POSITION has 3"},
+        {"skin_joints_float.gltf", "attributes.JOINTS_0: accessors[4]: componentType FLOAT not allowed for JOINTS"},
+        {"skin_missing_weights.gltf", "meshes[0].primitives[0].attributes.JOINTS_0: WEIGHTS_0 missing"},
+        {"skin_no_joints_attribute.gltf", "nodes[0].skin: meshes[0].primitives[0] has no JOINTS_0/WEIGHTS_0 for"},
+        {"skin_weights_negative.gltf", "meshes[0].primitives[0].attributes.WEIGHTS_0: weight -0.5 of vertex 1 is negative"},
+        {"skin_weights_zero.gltf", "meshes[0].primitives[0].attributes.WEIGHTS_0: weights of vertex 1 sum to 0"},
+        {"skin_without_mesh.gltf", "nodes[3].skin: a node with a skin needs a mesh"},
         {"does_not_exist.json", "cannot open"},
         {"does_not_exist.gltf", "cannot open"},
     };
