@@ -30,6 +30,19 @@ bool CacheModel::lookup(uint64_t addr, Slot& slot) {
     return false;
 }
 
+bool CacheModel::find(uint64_t addr, Slot& slot) const {
+    uint64_t tag = line_addr(addr);
+    uint32_t set = set_of(addr);
+    for (uint32_t w = 0; w < ways_; ++w) {
+        const Line& l = lines_[uint64_t(set) * ways_ + w];
+        if (l.valid && l.tag == tag) {
+            slot = {set, w};
+            return true;
+        }
+    }
+    return false;
+}
+
 CacheModel::Slot CacheModel::victim_slot(uint64_t addr, Victim& v) const {
     uint32_t set = set_of(addr);
     uint32_t best = 0;

@@ -2,6 +2,7 @@
 // the line data itself (the data really lives here while a line is cached).
 // Used by the depth cache, the HiZ cache and the tile-table cache.
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -22,6 +23,9 @@ public:
 
     // Finds the line holding addr; true on a hit (and marks it most recent).
     bool lookup(uint64_t addr, Slot& slot);
+    // The same without touching the replacement state (debug access).
+    bool find(uint64_t addr, Slot& slot) const;
+    size_t slot_index(const Slot& s) const { return size_t(s.set) * ways_ + s.way; }
     // The slot a miss on addr will fill (LRU way of its set) and what it holds.
     Slot victim_slot(uint64_t addr, Victim& victim) const;
     // Installs addr's line in slot (after the caller wrote back the victim).

@@ -112,7 +112,9 @@ bool stochastic_sample(const TriangleSetup& s, const SamplePattern& pat, DepthFo
         const float* bx = s.bucket_box[b];
         const float X = float(px) + float(pat.sub_x(i)) * (1.0f / kSubpixelScale);
         const float Y = float(py) + float(pat.sub_y(i)) * (1.0f / kSubpixelScale);
+#ifndef STOCHZ_NO_BUCKET_REJECT  // (a build without it checks that the bounds are conservative)
         if (X < bx[0] || X > bx[2] || Y < bx[1] || Y > bx[3]) return false;
+#endif
     }
     glm::dvec3 P[3];
     for (int k = 0; k < 3; ++k) {
@@ -246,11 +248,42 @@ bool rasterize_tile(const TriangleSetup& s, const SamplePattern& pat, const Tile
     int covered = 0;
     out.tested = (x0 <= x1 && y0 <= y1) ? (x1 - x0 + 1) * (y1 - y0 + 1) * spp : 0;
     if (s.stochastic) {
+        // Time buckets whose screen bounds overlap this tile; a sample whose
+        // time stratum (widened by a bucket for rounding) meets none of them
+        // cannot be covered here, so it is skipped before its (t, u, v) is
+        // even computed. Results are the same as testing it.
+        constexpr int B = TriangleSetup::kTimeBuckets;
+        uint32_t overlap = 0;
+        const float fx0 = float(tx0), fy0 = float(ty0), fx1 = float(tx0 + geo.tile_w), fy1 = float(ty0 + geo.tile_h);
+        for (int b = 0; b < B; ++b) {
+            const float* bx = s.bucket_box[b];
+            if (bx[0] <= fx1 && bx[2] >= fx0 && bx[1] <= fy1 && bx[3] >= fy0) overlap |= 1u << b;
+        }
+        bool live[16];
+        int nlive = 0;
+        for (int i = 0; i < spp; ++i) {
+            int st = pat.time_stratum(mem[i]);
+            int b0 = std::max(0, st * B / geo.spp - 1), b1 = std::min(B - 1, ((st + 1) * B + geo.spp - 1) / geo.spp);
+            uint32_t m = ((2u << b1) - 1u) & ~((1u << b0) - 1u);
+            live[i] = (overlap & m) != 0;
+#ifdef STOCHZ_NO_BUCKET_REJECT
+            live[i] = true;
+#endif
+            nlive += live[i];
+        }
+        if (!nlive) {
+            out.tested = 0;
+            out.covered = 0;
+            out.full = false;
+            return false;
+        }
+        out.tested = out.tested / spp * nlive;
         uint32_t lo = UINT32_MAX, hi = 0;
         for (int py = y0; py <= y1; ++py)
             for (int px = x0; px <= x1; ++px) {
                 int base = ((py - ty0) * geo.tile_w + (px - tx0)) * spp;
                 for (int i = 0; i < spp; ++i) {
+                    if (!live[i]) continue;
                     uint32_t w;
                     if (!stochastic_sample(s, pat, fmt, px, py, mem[i], w)) continue;
                     out.mask.set(base + i);

@@ -61,7 +61,7 @@ struct TriangleSetup {
     // Moving or defocused triangles (the 5D path): coverage per sample at its
     // (t, u, v) in double from the vertices, depth from the fp32 descriptor.
     bool stochastic = false;
-    static constexpr int kTimeBuckets = 8;
+    static constexpr int kTimeBuckets = 16;
     float bucket_box[kTimeBuckets][4];  // screen bounds (x0, y0, x1, y1) over t in bucket k (all lens positions)
     DepthFunction fn;
     HomogeneousTriangle hom;

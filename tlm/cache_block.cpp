@@ -17,6 +17,7 @@ CacheBlock::CacheBlock(sc_module_name name, const CacheConfig& cfg, double clock
       transaction_bytes_(transaction_bytes) {
     if (cfg.line_bytes % transaction_bytes || cfg.line_bytes < kLineBytes)
         throw std::invalid_argument("cache line not a multiple of the bus transaction");
+    ready_.assign(size_t(model_.sets()) * model_.ways(), SC_ZERO_TIME);
     target.register_b_transport(this, &CacheBlock::b_transport);
     target.register_transport_dbg(this, &CacheBlock::transport_dbg);
 }
@@ -54,6 +55,7 @@ void CacheBlock::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
     CacheModel::Slot slot;
     if (model_.lookup(addr, slot)) {
         ++hits_;
+        if (timed_) t = max_t(t, ready_[model_.slot_index(slot)]);  // a fill still in flight
     } else {
         ++misses_;
         CacheModel::Victim v;
@@ -72,6 +74,7 @@ void CacheBlock::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
             t = memory_access(tlm::TLM_READ_COMMAND, model_.line_addr(addr), model_.data(slot), t);
         (void)wb_done;
         model_.fill(slot, addr, false);
+        ready_[model_.slot_index(slot)] = t;
     }
     uint8_t* sector = model_.data(slot) + (addr - model_.line_addr(addr));
     if (gp.is_read()) {
@@ -85,11 +88,15 @@ void CacheBlock::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
 }
 
 unsigned int CacheBlock::transport_dbg(tlm::tlm_generic_payload& gp) {
-    // Debug reads see the cached copy when there is one.
+    // Debug accesses see and update the cached copy when there is one, and
+    // never change the replacement state.
     CacheModel::Slot slot;
     uint64_t a = gp.get_address();
-    if (gp.is_read() && gp.get_data_length() == kLineBytes && !(a % kLineBytes) && model_.lookup(a, slot)) {
-        std::memcpy(gp.get_data_ptr(), model_.data(slot) + (a - model_.line_addr(a)), kLineBytes);
+    if (gp.get_data_length() == kLineBytes && !(a % kLineBytes) && model_.find(a, slot)) {
+        uint8_t* sector = model_.data(slot) + (a - model_.line_addr(a));
+        if (gp.is_read()) std::memcpy(gp.get_data_ptr(), sector, kLineBytes);
+        else if (gp.is_write()) std::memcpy(sector, gp.get_data_ptr(), kLineBytes);
+        if (gp.is_write()) to_memory->transport_dbg(gp);  // keep memory in step (write-through for debug)
         return kLineBytes;
     }
     return to_memory->transport_dbg(gp);

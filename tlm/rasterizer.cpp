@@ -48,7 +48,9 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
                     uint64_t tests = uint64_t(w) * h * geo_.n();
                     t += cycles(double((tests + samples_per_cycle_ - 1) / samples_per_cycle_), clock_mhz_);
                 }
-                if (!rasterize_tile(setup_, pattern_, geo_, format_, tx, ty, cov_, g)) continue;
+                bool hit = rasterize_tile(setup_, pattern_, geo_, format_, tx, ty, cov_, g);
+                coverage_tests_ += uint64_t(cov_.tested);
+                if (!hit) continue;
                 any = true;
                 ++tiles_out_;
                 samples_covered_ += uint64_t(cov_.covered);
@@ -80,6 +82,7 @@ void Rasterizer::report(nlohmann::json& st) const {
     st["raster.tiles_visited"] = tiles_visited_;
     st["raster.tiles_out"] = tiles_out_;
     st["raster.samples_covered"] = samples_covered_;
+    st["raster.coverage_tests"] = coverage_tests_;
     // Triangles by the path (depth-function descriptor) they took.
     for (int k = 0; k < kDepthFunctionKinds; ++k)
         st[std::string("raster.triangles_by_function.") + depth_function_name(DepthFunctionKind(k))] = by_kind_[k];

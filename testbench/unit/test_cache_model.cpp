@@ -37,7 +37,9 @@ TEST(CacheModel, MatchesAnLruListReference) {
             } else {
                 CacheModel::Victim v;
                 s = c.victim_slot(addr, v);
-                if (v.valid) ASSERT_EQ(std::find(l.begin(), l.end(), v.addr), l.end()) << "evicted a line the reference keeps";
+                if (v.valid) {
+                    ASSERT_EQ(std::find(l.begin(), l.end(), v.addr), l.end()) << "evicted a line the reference keeps";
+                }
                 c.fill(s, addr, false);
             }
             uint8_t x = uint8_t(rng());
