@@ -93,6 +93,27 @@ void transform_and_clip_draw(const Scene& scene, size_t draw_index, std::vector<
             }
             ct.draw = uint32_t(draw_index);
             ct.flags = flags;
+            if (defocus && ct.is_static()) {
+                // All three vertices in the focus plane (circle of confusion 0):
+                // the triangle takes the integer static path, which needs the
+                // guard band too.
+                glm::dvec4 sub[3] = {poly[k], poly[k + 1], poly[k + 2]};
+                std::vector<glm::dvec4> guarded;
+                ClipStats gs;
+                clip_triangle(sub, guarded, gs, kClipAllPlanes);
+                for (size_t q = 0; q + 2 < guarded.size(); q += 3) {
+                    ClipTriangle gt = ct;
+                    for (int i = 0; i < 3; ++i) {
+                        gt.open[i] = gt.close[i] = glm::vec4(guarded[q + i]);
+                        gt.coc_open[i] = gt.coc_close[i] = 0.0f;
+                    }
+                    // A clipped vertex off the focus plane gets a CoC: then it is a defocused triangle.
+                    for (int i = 0; i < 3; ++i) gt.coc_open[i] = gt.coc_close[i] = coc(gt.open[i].w);
+                    if (!gt.is_static()) ++st.defocused;
+                    out.push_back(gt);
+                }
+                continue;
+            }
             if (defocus) ++st.defocused;
             out.push_back(ct);
         }

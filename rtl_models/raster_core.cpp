@@ -164,7 +164,11 @@ SetupResult setup_triangle(const ClipTriangle& tri, const TileGeometry& geo, Dep
         if (!(w > 0.0)) return SetupResult::Degenerate;  // the clipper keeps w > 0
         double sx = (double(p.x) / w + 1.0) * 0.5 * W;
         double sy = (1.0 - double(p.y) / w) * 0.5 * H;
-        if (!std::isfinite(sx) || !std::isfinite(sy)) return SetupResult::Degenerate;
+        // The front end's guard band keeps |X|, |Y| below 2^27 subpixels; refuse
+        // anything that would overflow the int64 edge functions instead of
+        // wrapping (defensive: a record not made by our front end).
+        if (!std::isfinite(sx) || !std::isfinite(sy) || std::abs(sx) > 0x1p20 || std::abs(sy) > 0x1p20)
+            return SetupResult::Degenerate;
         XI[i] = std::llround(sx * kSubpixelScale);
         YI[i] = std::llround(sy * kSubpixelScale);
         X[i] = double(XI[i]) / kSubpixelScale;

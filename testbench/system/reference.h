@@ -12,6 +12,7 @@
 
 #include "rtl_models/depth_format.h"
 #include "rtl_models/depth_plane.h"
+#include "rtl_models/raster_core.h"
 #include "rtl_models/render_state.h"
 #include "rtl_models/sample_pattern.h"
 #include "rtl_models/triangle.h"
@@ -86,12 +87,40 @@ struct RefResult {
 // write (for the HiZ decision checker); may be empty.
 using SampleVisitor = std::function<void(size_t, int, int, int, bool, const std::vector<uint32_t>&)>;
 
+// globals: the frame's depth-function constants, for moving/defocused
+// triangles. Those are tested per sample with the rasterizer's own 5D
+// sample test (stochastic_sample: coverage, facing and depth clip at the
+// sample's t, u, v) over the setup's conservative bounds (a whole-screen loop
+// takes hours on the larger scenes); what this checks for them is the
+// pipeline around it (tiles, bounds, HiZ, caches, codec, order). Their
+// independent check is the ray caster (test_raycast_reference.cpp).
 inline RefResult reference_depth(const std::vector<ClipTriangle>& tris, int W, int H, int spp, uint64_t seed,
-                                 DepthFormat f, const SampleVisitor& visit = {}) {
+                                 DepthFormat f, const SampleVisitor& visit = {},
+                                 const DepthGlobals* globals = nullptr, bool defocus6 = false) {
     SamplePattern pat(spp, seed);
     RefResult res;
     res.depth.assign(size_t(W) * H * spp, clear_word(f));
+    TileGeometry full;
+    full.width = W; full.height = H; full.spp = spp;
     for (size_t ti = 0; ti < tris.size(); ++ti) {
+        if (!tris[ti].is_static()) {
+            if (!globals) continue;
+            TriangleSetup st;
+            if (setup_triangle(tris[ti], full, f, st, globals, defocus6) != SetupResult::Ok) continue;
+            for (int py = st.py0; py <= st.py1; ++py)
+                for (int px = st.px0; px <= st.px1; ++px)
+                    for (int s = 0; s < spp; ++s) {
+                        uint32_t w;
+                        if (!stochastic_sample(st, pat, f, px, py, s, w)) continue;
+                        size_t idx = (size_t(py) * W + px) * spp + s;
+                        bool pass = depth_compare(st.state.compare, depth_key(f, w), depth_key(f, res.depth[idx]));
+                        if (visit) visit(ti, px, py, s, pass, res.depth);
+                        if (!pass || !st.state.depth_write) continue;
+                        res.depth[idx] = w;
+                        ++res.samples_written;
+                    }
+            continue;
+        }
         RefTriangle r = ref_setup(tris[ti], W, H, f);
         if (!r.visible) continue;
         long long minX = std::min({r.X[0], r.X[1], r.X[2]}), maxX = std::max({r.X[0], r.X[1], r.X[2]});

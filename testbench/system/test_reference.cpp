@@ -9,6 +9,7 @@
 #include <map>
 
 #include "rtl_models/frontend_core.h"
+#include "rtl_models/depth_function.h"
 #include "rtl_models/scene.h"
 #include "testbench/system/reference.h"
 #include "tlm/config.h"
@@ -67,8 +68,10 @@ void run_case(const Case& c, std::vector<std::string> sets = {}) {
         }
         if (it->second == CoarseDecision::Pass && !pass) ++bad_pass;
     };
-    stochz_ref::RefResult ref = stochz_ref::reference_depth(r.triangles, r.width, r.height, r.spp,
-                                                            cfg.scene.seed, c.format, visit);
+    DepthGlobals globals = scene_depth_globals(scene, c.format);
+    stochz_ref::RefResult ref = stochz_ref::reference_depth(r.triangles, r.width, r.height, r.spp, cfg.scene.seed,
+                                                            c.format, visit, &globals,
+                                                            cfg.raster.defocus_coefficients == 6);
     ASSERT_EQ(ref.depth.size(), r.depth.size());
     size_t mismatches = 0, first = SIZE_MAX;
     for (size_t i = 0; i < ref.depth.size(); ++i)
@@ -79,10 +82,13 @@ void run_case(const Case& c, std::vector<std::string> sets = {}) {
     EXPECT_EQ(bad_pass, 0u) << "tiles passed although a covered sample fails";
     EXPECT_GT(ref.samples_written, 0u);
     // ClearCoatTest is a row of spheres with little occlusion: FORWARD culls nothing there.
-    if (cfg.hiz.algorithm != "none" && std::string(c.scene) != "clearcoat") {
+    if (cfg.hiz.algorithm != "none" && std::string(c.scene) != "clearcoat" && !scene.has_motion() &&
+        !scene.has_defocus()) {
         EXPECT_GT(culled_samples, 0u) << "HiZ culled nothing: checker vacuous";
     }
-    EXPECT_LE(ref.max_err_lsb, err_bound(c.format));
+    if (!scene.has_motion() && !scene.has_defocus()) {
+        EXPECT_LE(ref.max_err_lsb, err_bound(c.format));
+    }
     // Final coarse buffer bounds the final depth of every tile.
     if (cfg.hiz.algorithm != "none")
         for (int py = 0; py < r.height; ++py)
@@ -123,6 +129,15 @@ REF_TEST(clearcoat, unorm16, Unorm16)
 REF_TEST(clearcoat, unorm24, Unorm24)
 REF_TEST(clearcoat, float32, Float32)
 REF_TEST(clearcoat, float32_complementary, Float32Complementary)
+
+// Stochastic scenes: the pipeline (tiles, 5D bounds, HiZ, caches) against the per-sample loop.
+REF_TEST(chess_motion, unorm24, Unorm24)
+REF_TEST(chess_defocus, float32, Float32)
+REF_TEST(chess_motion_defocus, float32_complementary, Float32Complementary)
+REF_TEST(camera_motion, unorm16, Unorm16)
+TEST(SystemReference, chess_defocus_6_coefficients) { run_case({"chess_defocus", DepthFormat::Unorm24}, {"raster.defocus_coefficients=6"}); }
+TEST(SystemReference, chess_motion_defocus_spp16_time_split) { run_case({"chess_motion_defocus", DepthFormat::Unorm24}, {"scene.spp=16", "raster.tile_samples=4", "scene.width=320", "scene.height=180"}); }
+TEST(SystemReference, chess_defocus_spp16_lens_split_no_hiz) { run_case({"chess_defocus", DepthFormat::Unorm24}, {"scene.spp=16", "raster.tile_samples=4", "raster.tile_split=lens", "hiz.algorithm=none", "scene.width=320", "scene.height=180"}); }
 
 // Architecture variations still match the reference (and so each other).
 TEST(SystemReference, default_spp1_tiles4x4) { run_case({"default", DepthFormat::Unorm24}, {"scene.spp=1", "raster.tile_width=4", "raster.tile_height=4"}); }
