@@ -231,3 +231,49 @@ TEST(CliBadInput, UnknownPathsAndOptions) {
     expect_bad("run --config " + cfg, cfg);
     fs::remove(cfg);
 }
+
+TEST(Cli, StochasticHashIsInvariantUnderArchitectureOptions) {
+    const std::string small = " --set scene.width=240 --set scene.height=136";
+    CliRun base = run_default(small, "chess_motion_defocus.json");
+    ASSERT_EQ(base.rc, 0) << base.err;
+    EXPECT_TRUE(base.stats["scene"]["effects"]["motion"].get<bool>());
+    EXPECT_TRUE(base.stats["scene"]["effects"]["defocus"].get<bool>());
+    EXPECT_GT(base.stats["raster"]["triangles_by_function"]["motion_defocus"].get<uint64_t>(), 0u);
+    const char* variants[] = {
+        "--set hiz.algorithm=none",
+        "--set raster.tile_width=4 --set raster.tile_height=4",
+        "--set raster.tile_samples=1 --set raster.tile_height=4",
+        "--set raster.tile_samples=2 --set raster.tile_split=lens",
+        "--set cache.depth.size_kb=2 --set cache.depth.line_bytes=128",
+        "--set timing.mode=functional",
+        "--set memory.latency_ns=500 --set memory.bytes_per_cycle=4",
+    };
+    for (const char* v : variants) {
+        CliRun r = run_default(std::string(v) + small, "chess_motion_defocus.json");
+        ASSERT_EQ(r.rc, 0) << v << ": " << r.err;
+        EXPECT_EQ(r.stats["depth_buffer"]["hash"], base.stats["depth_buffer"]["hash"]) << v;
+    }
+}
+
+TEST(Cli, ZeroMotionAndZeroApertureGiveTheStaticDepthBuffer) {
+    // The default scene, described with a shutter, a close state equal to the
+    // open one for every object and the camera, and a lens of zero aperture.
+    auto scene = nlohmann::json::parse(slurp(scene_path("default.json")));
+    scene["shutter"] = {{"open", 0.0}, {"close", 1.0 / 60.0}};
+    scene["camera"]["close"] = {{"position", scene["camera"]["position"]}, {"target", scene["camera"]["target"]}};
+    scene["camera"]["lens"] = {{"aperture_radius", 0.0}};
+    for (auto& o : scene["objects"])
+        o["motion"] = {{"transform_close", o.contains("transform") ? o["transform"] : nlohmann::json::object()}};
+    std::string path = temp_dir("zero") + ".json";
+    { std::ofstream(path) << scene.dump(1); }
+    CliRun still = run_default("");
+    std::string out = temp_dir("zero-out");
+    CliRun zero = run_cli("run --quiet --scene " + quote(path) + " --out " + out, out);
+    fs::remove_all(out);
+    fs::remove(path);
+    ASSERT_EQ(zero.rc, 0) << zero.err;
+    EXPECT_FALSE(zero.stats["scene"]["effects"]["motion"].get<bool>());
+    EXPECT_FALSE(zero.stats["scene"]["effects"]["defocus"].get<bool>());
+    EXPECT_EQ(zero.stats["raster"]["triangles_by_function"]["static_plane"], still.stats["raster"]["triangles_by_function"]["static_plane"]);
+    EXPECT_EQ(zero.stats["depth_buffer"]["hash"], still.stats["depth_buffer"]["hash"]);
+}
