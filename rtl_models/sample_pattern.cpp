@@ -57,7 +57,7 @@ SampleTUV SamplePattern::tuv(int px, int py, int i) const {
     s.t = float(t0_[i] + double(hs & 0xffffff) * k24 * tw_);
     // ... and inside its lens cell of the square [-1, 1]^2 ...
     double a = a0_[i] + double((hs >> 24) & 0xffffff) * k24 * aw_;
-    double b = b0_[i] + double((hs >> 40) & 0xffffff) * k24 * bw_;
+    double b = b0_[i] + double(mix64(hs) & 0xffffff) * k24 * bw_;
     // ... mapped to the unit disk by the elliptical grid map (continuous, keeps
     // the strata as disk regions, two square roots instead of a sine and cosine).
     s.u = float(a * std::sqrt(1.0 - 0.5 * b * b));
