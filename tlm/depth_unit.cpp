@@ -5,6 +5,7 @@
 #include "rtl_models/codec.h"
 #include "rtl_models/depth_test_core.h"
 #include "rtl_models/tile_table.h"
+#include "tlm/line_access.h"
 
 namespace stochz {
 
@@ -23,18 +24,7 @@ DepthUnit::DepthUnit(sc_module_name name, const Config& cfg, const MemoryMap& ma
 
 sc_time DepthUnit::line_access(tlm_utils::simple_initiator_socket<DepthUnit>& port, tlm::tlm_command cmd,
                                uint64_t addr, uint8_t* data, const sc_time& at) {
-    gp_.set_command(cmd);
-    gp_.set_address(addr);
-    gp_.set_data_ptr(data);
-    gp_.set_data_length(kLineBytes);
-    gp_.set_streaming_width(kLineBytes);
-    gp_.set_byte_enable_ptr(nullptr);
-    gp_.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
-    sc_time now = sc_time_stamp();
-    sc_time d = timed_ ? at - now : SC_ZERO_TIME;
-    port->b_transport(gp_, d);
-    if (gp_.is_response_error()) SC_REPORT_FATAL(name(), "cache access failed");
-    return now + d;
+    return stochz::line_access(port, gp_, cmd, addr, data, at, timed_, name());
 }
 
 void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {

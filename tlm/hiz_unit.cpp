@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "rtl_models/codec.h"
+#include "tlm/line_access.h"
 
 namespace stochz {
 
@@ -21,18 +22,7 @@ HizUnit::HizUnit(sc_module_name name, const Config& cfg, const MemoryMap& map)
 }
 
 sc_time HizUnit::line_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at) {
-    gp_.set_command(cmd);
-    gp_.set_address(addr);
-    gp_.set_data_ptr(data);
-    gp_.set_data_length(kLineBytes);
-    gp_.set_streaming_width(kLineBytes);
-    gp_.set_byte_enable_ptr(nullptr);
-    gp_.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
-    sc_time now = sc_time_stamp();
-    sc_time d = timed_ ? at - now : SC_ZERO_TIME;
-    to_cache->b_transport(gp_, d);
-    if (gp_.is_response_error()) SC_REPORT_FATAL(name(), "HiZ cache access failed");
-    return now + d;
+    return stochz::line_access(to_cache, gp_, cmd, addr, data, at, timed_, name());
 }
 
 void HizUnit::on_tile(TileTxn& t, sc_time& delay) {

@@ -18,6 +18,19 @@ namespace stochz {
 
 using namespace sc_core;
 
+TileGeometry make_tile_geometry(const Config& cfg, int width, int height) {
+    TileGeometry geo;
+    geo.width = width;
+    geo.height = height;
+    geo.tile_w = int(cfg.raster.tile_width);
+    geo.tile_h = int(cfg.raster.tile_height);
+    geo.spp = int(cfg.scene.spp);
+    geo.tile_samples = int(cfg.raster.tile_samples);
+    geo.split = cfg.raster.tile_split == "lens" ? TileSplit::Lens : TileSplit::Time;
+    geo.init_groups(SamplePattern(geo.spp, cfg.scene.seed));
+    return geo;
+}
+
 Scene resolve_scene_size(Scene s, const Config& cfg) {
     if (cfg.scene.width) s.width = int(cfg.scene.width);
     if (cfg.scene.height) s.height = int(cfg.scene.height);
@@ -111,15 +124,7 @@ struct Top : sc_module {
 
 FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::json& resolved, const RunOptions& opt) {
     auto wall0 = std::chrono::steady_clock::now();
-    TileGeometry geo;
-    geo.width = scene.width;
-    geo.height = scene.height;
-    geo.tile_w = int(cfg.raster.tile_width);
-    geo.tile_h = int(cfg.raster.tile_height);
-    geo.spp = int(cfg.scene.spp);
-    geo.tile_samples = int(cfg.raster.tile_samples);
-    geo.split = cfg.raster.tile_split == "lens" ? TileSplit::Lens : TileSplit::Time;
-    geo.init_groups(SamplePattern(geo.spp, cfg.scene.seed));
+    const TileGeometry geo = make_tile_geometry(cfg, scene.width, scene.height);
 
     FrameResult r;
     r.width = geo.width;

@@ -43,6 +43,9 @@ struct FrameResult {
     std::string hash;
 };
 
+// The tile layout of a frame: size, tiles, sample groups (with the pattern's strata).
+TileGeometry make_tile_geometry(const Config& cfg, int width, int height);
+
 // Applies scene.width/height overrides from the config.
 Scene resolve_scene_size(Scene s, const Config& cfg);
 

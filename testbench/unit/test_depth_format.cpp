@@ -39,7 +39,9 @@ TEST(DepthFormat, KeysIncreaseWithDepthInEveryFormat) {
             double d = i / 1000.0;
             float v = is_complementary(f) ? float(1.0 - d) : float(d);
             uint32_t k = depth_key(f, encode_depth(f, v));
-            if (prev_d >= 0) EXPECT_GE(k, prev_k) << format_name(f) << " d=" << d;
+            if (prev_d >= 0) {
+                EXPECT_GE(k, prev_k) << format_name(f) << " d=" << d;
+            }
             prev_d = d;
             prev_k = k;
         }

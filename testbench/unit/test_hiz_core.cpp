@@ -43,8 +43,12 @@ TEST(HizCore, CoarseDecisionsAreConservativeForEveryCompareFunction) {
             for (int i = 0; i < n; ++i) {
                 if (!covered[i]) continue;
                 bool pass = depth_compare(cf, tri[i], stored[i]);
-                if (d == CoarseDecision::Cull) ASSERT_FALSE(pass) << compare_name(cf);
-                if (d == CoarseDecision::Pass) ASSERT_TRUE(pass) << compare_name(cf);
+                if (d == CoarseDecision::Cull) {
+                    ASSERT_FALSE(pass) << compare_name(cf);
+                }
+                if (d == CoarseDecision::Pass) {
+                    ASSERT_TRUE(pass) << compare_name(cf);
+                }
             }
             culls += d == CoarseDecision::Cull;
             passes += d == CoarseDecision::Pass;
