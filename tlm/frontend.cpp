@@ -30,8 +30,10 @@ void GeometryFrontEnd::run() {
     for (size_t d = 0; d < scene_.draws.size(); ++d) {
         batch.clear();
         transform_and_clip_draw(scene_, d, batch, stats_);
-        source_done += scene_.draws[d].mesh->triangle_count();
-        for (const ClipTriangle& tri : batch) {
+        const size_t draw_base = source_done, draw_tris = scene_.draws[d].mesh->triangle_count();
+        source_done += draw_tris;
+        for (size_t bi = 0; bi < batch.size(); ++bi) {
+            const ClipTriangle& tri = batch[bi];
             if (kept_) kept_->push_back(tri);
             txn.tri = tri;
             txn.id = id++;
@@ -50,8 +52,10 @@ void GeometryFrontEnd::run() {
             if (progress_ && (sent_ & 1023) == 0) {
                 auto now = clock::now();
                 if (now - wall0 > std::chrono::seconds(2) && now - last_print > std::chrono::milliseconds(250)) {
-                    std::fprintf(stderr, "\rstochz: %zu/%zu source triangles (%.0f%%)", source_done, total,
-                                 total ? 100.0 * double(source_done) / double(total) : 100.0);
+                    // Position inside the current draw, in source triangles.
+                    size_t at = draw_base + (batch.empty() ? 0 : bi * draw_tris / batch.size());
+                    std::fprintf(stderr, "\rstochz: %zu/%zu source triangles (%.0f%%)", at, total,
+                                 total ? 100.0 * double(at) / double(total) : 100.0);
                     last_print = now;
                     printed = true;
                 }

@@ -114,6 +114,7 @@ TEST(Cli, SimulatedTimeRespondsToMemoryLatencyAndBandwidth) {
 
 TEST(Cli, HiZReducesDepthTraffic) {
     CliRun on = run_default("", "large_terrain.json");
+    EXPECT_TRUE(on.err.empty()) << "stderr is not a terminal: no progress lines expected: " << on.err;
     CliRun off = run_default("--set hiz.algorithm=none", "large_terrain.json");
     ASSERT_EQ(on.rc, 0);
     ASSERT_EQ(off.rc, 0);
