@@ -83,9 +83,9 @@ DepthFunction make_depth_function(DepthFunctionKind kind, const HomogeneousTrian
             double num[3] = {n.x, n.y, n.z};
             double den[2] = {det3(A[0], A[1], A[2]), glm::dot(m, n)};
             normalise(num, 3, den, 2);
-            for (int i = 0; i < 3; ++i) f.k[i] = float(num[i]);
-            f.k[3] = float(den[0]);
-            f.k[4] = float(den[1]);
+            for (int i = 0; i < 3; ++i) f.kd[i] = num[i];
+            f.kd[3] = den[0];
+            f.kd[4] = den[1];
             break;
         }
         case DepthFunctionKind::VertexMotion: {
@@ -96,8 +96,8 @@ DepthFunction make_depth_function(DepthFunctionKind kind, const HomogeneousTrian
                              det3(A[0], B[1], B[2]) + det3(B[0], A[1], B[2]) + det3(B[0], B[1], A[2]),
                              det3(B[0], B[1], B[2])};
             normalise(num, 9, den, 4);
-            for (int i = 0; i < 9; ++i) f.k[i] = float(num[i]);
-            for (int i = 0; i < 4; ++i) f.k[9 + i] = float(den[i]);
+            for (int i = 0; i < 9; ++i) f.kd[i] = num[i];
+            for (int i = 0; i < 4; ++i) f.kd[9 + i] = den[i];
             break;
         }
         case DepthFunctionKind::Defocus8:
@@ -108,23 +108,54 @@ DepthFunction make_depth_function(DepthFunctionKind kind, const HomogeneousTrian
             double den[3] = {det3(A[0], A[1], A[2]), c0 * lx * n.x, c0 * ly * n.y};
             normalise(num, 5, den, 3);
             if (kind == DepthFunctionKind::Defocus8) {
-                for (int i = 0; i < 5; ++i) f.k[i] = float(num[i]);
-                for (int i = 0; i < 3; ++i) f.k[5 + i] = float(den[i]);
+                for (int i = 0; i < 5; ++i) f.kd[i] = num[i];
+                for (int i = 0; i < 3; ++i) f.kd[5 + i] = den[i];
             } else {
-                for (int i = 0; i < 3; ++i) f.k[i] = float(num[i]);
-                for (int i = 0; i < 3; ++i) f.k[3 + i] = float(den[i]);
+                for (int i = 0; i < 3; ++i) f.kd[i] = num[i];
+                for (int i = 0; i < 3; ++i) f.kd[3 + i] = den[i];
             }
             break;
         }
         case DepthFunctionKind::MotionDefocus:
             for (int v = 0; v < 3; ++v)
                 for (int c = 0; c < 3; ++c) {
-                    f.k[v * 3 + c] = float(h.open[v][c]);
-                    f.k[9 + v * 3 + c] = float(h.close[v][c]);
+                    f.kd[v * 3 + c] = h.open[v][c];
+                    f.kd[9 + v * 3 + c] = h.close[v][c];
                 }
             break;
     }
+    for (int i = 0; i < 18; ++i) f.k[i] = float(f.kd[i]);
     return f;
+}
+
+DepthFunction DepthFunction::rebased(double bx, double by) const {
+    DepthFunction r = *this;
+    double* d = r.kd;
+    switch (kind) {
+        case DepthFunctionKind::Translation:
+            d[2] += d[0] * bx + d[1] * by;
+            break;
+        case DepthFunctionKind::VertexMotion:
+            for (int j = 0; j < 3; ++j) d[3 * j + 2] += d[3 * j] * bx + d[3 * j + 1] * by;
+            break;
+        case DepthFunctionKind::Defocus8:
+        case DepthFunctionKind::Defocus6:
+            d[2] += d[0] * bx + d[1] * by;
+            break;
+        case DepthFunctionKind::MotionDefocus:
+            // The shear x' = x - bx w, y' = y - by w (determinant 1) of every vertex.
+            // (The pipeline does not re-base this form: its evaluation is
+            // already centred on the sample, and re-rounding the vertices costs more.)
+            for (int v = 0; v < 6; ++v) {
+                d[3 * v] -= bx * d[3 * v + 2];
+                d[3 * v + 1] -= by * d[3 * v + 2];
+            }
+            break;
+        default:
+            break;
+    }
+    for (int i = 0; i < 18; ++i) r.k[i] = float(d[i]);
+    return r;
 }
 
 float DepthFunction::eval(float x, float y, float t, float u, float v, const DepthGlobals& g) const {

@@ -48,6 +48,11 @@ struct DepthGlobals {
     float c0 = 0, c1 = 0;          // clip-space circle of confusion c = c0 + c1 w (signed)
     float lens_x = 0, lens_y = 0;  // pixel-homogeneous shear a unit lens coordinate gives: W/2, -xi H/2
     double near_w = 0;             // clip w where clip z = 0 (the near plane); visible points have w >= near_w
+    // Descriptor origin: false = screen-absolute pixel positions (Paper III as
+    // printed); true = each 8x8-pixel block of the screen has the descriptor
+    // re-based on its own corner (a fixed grid, independent of the tile
+    // configuration), which removes most of the cancellation (NUMERICS.md).
+    bool grid8 = false;
 };
 
 // From the projection (clip z = a w + b), the lens and the viewport.
@@ -57,9 +62,15 @@ DepthGlobals make_depth_globals(const glm::dmat4& proj, double coc_c0, double co
 struct DepthFunction {
     DepthFunctionKind kind = DepthFunctionKind::StaticPlane;
     float k[18] = {};
+    double kd[18] = {};  // the same coefficients before rounding (for re-basing)
 
     // v at pixel position (x, y), time t, lens (u, v); may be non-finite when D = 0.
+    // (x, y) are relative to the descriptor's origin (0, 0 unless re-based).
     float eval(float x, float y, float t, float u, float v, const DepthGlobals& g) const;
+
+    // The descriptor with its origin moved to pixel (bx, by), computed from
+    // the unrounded coefficients and rounded once: evaluate it at (x - bx, y - by).
+    DepthFunction rebased(double bx, double by) const;
 };
 
 // Pixel-homogeneous vertices of a clip-space triangle record, in double.

@@ -21,6 +21,7 @@ SetupResult setup_stochastic(const ClipTriangle& tri, const TileGeometry& geo, T
     s.globals = &g;
     s.hom = to_homogeneous(tri, geo.width, geo.height);
     s.fn = make_depth_function(choose_depth_function(tri, defocus6), s.hom, g);
+    s.block_x = s.block_y = -1;
     for (int i = 0; i < depth_function_coefficients(s.fn.kind); ++i)
         if (!std::isfinite(s.fn.k[i])) return SetupResult::Degenerate;
     s.front_facing = true;  // per sample
@@ -139,7 +140,7 @@ bool stochastic_sample(const TriangleSetup& s, const SamplePattern& pat, DepthFo
         // to the triangle whose edge normal points right, or down (top-left).
         if (e < 0.0 || (e == 0.0 && !(n.x > 0.0 || (n.x == 0.0 && n.y > 0.0)))) return false;
     }
-    float val = s.fn.eval(float(X), float(Y), q.t, q.u, q.v, g);
+    float val = s.eval_depth(px, py, float(X), float(Y), q.t, q.u, q.v);
     if (!(val >= 0.0f && val <= 1.0f)) return false;  // depth clip; also rejects NaN
     word = encode_depth(fmt, val);
     return true;

@@ -66,6 +66,22 @@ struct TriangleSetup {
     DepthFunction fn;
     HomogeneousTriangle hom;
     const DepthGlobals* globals = nullptr;
+    // With globals->grid8: the descriptor of the 8x8 block last evaluated.
+    mutable DepthFunction block_fn;
+    mutable int block_x = -1, block_y = -1;
+
+    // v of the descriptor at sample position (x, y) of pixel (px, py).
+    float eval_depth(int px, int py, float x, float y, float t, float u, float v) const {
+        // The raw motion+defocus form already evaluates around the sample itself.
+        if (!globals->grid8 || fn.kind == DepthFunctionKind::MotionDefocus) return fn.eval(x, y, t, u, v, *globals);
+        const int bx = px & ~7, by = py & ~7;
+        if (bx != block_x || by != block_y) {
+            block_fn = fn.rebased(bx, by);
+            block_x = bx;
+            block_y = by;
+        }
+        return block_fn.eval(x - float(bx), y - float(by), t, u, v, *globals);
+    }
 };
 
 // Setup of a triangle. Static triangles take the exact integer path; others
@@ -114,7 +130,7 @@ inline uint32_t triangle_sample_word(const TriangleSetup& s, const SamplePattern
                                      int px, int py, int i) {
     if (!s.stochastic) return sample_depth_word(s.plane, pat, fmt, px, py, i);
     SampleTUV q = pat.tuv(px, py, i);
-    return encode_depth(fmt, s.fn.eval(sample_x(pat, px, i), sample_y(pat, py, i), q.t, q.u, q.v, *s.globals));
+    return encode_depth(fmt, s.eval_depth(px, py, sample_x(pat, px, i), sample_y(pat, py, i), q.t, q.u, q.v));
 }
 
 // 5D coverage test of one sample (double precision, from the vertices):

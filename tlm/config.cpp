@@ -39,6 +39,7 @@ json default_config_json() {
           {"tile_samples", c.raster.tile_samples},
           {"tile_split", c.raster.tile_split},
           {"defocus_coefficients", c.raster.defocus_coefficients},
+          {"descriptor_origin", c.raster.descriptor_origin},
           {"samples_per_cycle", c.raster.samples_per_cycle},
           {"setup_cycles", c.raster.setup_cycles},
           {"fifo_depth", c.raster.fifo_depth}}},
@@ -220,6 +221,7 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.raster.defocus_coefficients = uint32_t(r.u("raster.defocus_coefficients", 6, 8));
     if (c.raster.defocus_coefficients != 6 && c.raster.defocus_coefficients != 8)
         throw input_error(file, "raster.defocus_coefficients", "must be 8 or 6");
+    c.raster.descriptor_origin = r.s("raster.descriptor_origin", {"screen", "grid8"}, {"screen", "grid8"});
     c.raster.samples_per_cycle = uint32_t(r.u("raster.samples_per_cycle", 1, 4096));
     c.raster.setup_cycles = uint32_t(r.u("raster.setup_cycles", 0, 10000));
     c.raster.fifo_depth = uint32_t(r.u("raster.fifo_depth", 1, 4096));

@@ -18,6 +18,12 @@ namespace stochz {
 
 using namespace sc_core;
 
+DepthGlobals frame_depth_globals(const Scene& scene, const Config& cfg) {
+    DepthGlobals g = scene_depth_globals(scene, cfg.depth.format);
+    g.grid8 = cfg.raster.descriptor_origin == "grid8";
+    return g;
+}
+
 TileGeometry make_tile_geometry(const Config& cfg, int width, int height) {
     TileGeometry geo;
     geo.width = width;
@@ -72,7 +78,7 @@ struct Top : sc_module {
 
     Top(sc_module_name n, const Scene& scene, const Config& cfg, const TileGeometry& g)
         : sc_module(n), geo(g), map(g), pattern(int(cfg.scene.spp), cfg.scene.seed),
-          globals(scene_depth_globals(scene, cfg.depth.format)),
+          globals(frame_depth_globals(scene, cfg)),
           memory("memory", map.end, sc_time(cfg.memory.latency_ns, SC_NS)),
           bus("bus", map, cfg.memory.transaction_bytes, cfg.memory.bytes_per_cycle, cfg.memory.clock_mhz,
               cfg.timed()),

@@ -46,6 +46,9 @@ struct FrameResult {
 // The tile layout of a frame: size, tiles, sample groups (with the pattern's strata).
 TileGeometry make_tile_geometry(const Config& cfg, int width, int height);
 
+// The depth-function constants of a frame (camera, lens, format, descriptor origin).
+DepthGlobals frame_depth_globals(const Scene& scene, const Config& cfg);
+
 // Applies scene.width/height overrides from the config.
 Scene resolve_scene_size(Scene s, const Config& cfg);
 

@@ -350,3 +350,15 @@ TEST(RaycastReference, MotionDefocusSpp16) {
     set_lens(s, 0.1, 8.0);
     run_and_compare(s, {DepthFunctionKind::MotionDefocus}, {"scene.spp=16", "depth.format=float32"});
 }
+
+// Descriptors re-based on the fixed 8x8-pixel grid (raster.descriptor_origin=grid8).
+TEST(RaycastReference, Defocus8Grid8) {
+    Scene s = base_scene("defocus_grid8");
+    populate(s);
+    set_lens(s, 0.12, 9.3);
+    run_and_compare(s, {DepthFunctionKind::Defocus8}, {"raster.descriptor_origin=grid8"});
+}
+TEST(RaycastReference, ChessMotionSceneGrid8) {
+    run_scene_file("chess_motion", {DepthFunctionKind::Translation, DepthFunctionKind::VertexMotion},
+                   {"scene.width=240", "scene.height=135", "raster.descriptor_origin=grid8"});
+}

@@ -68,7 +68,7 @@ void run_case(const Case& c, std::vector<std::string> sets = {}) {
         }
         if (it->second == CoarseDecision::Pass && !pass) ++bad_pass;
     };
-    DepthGlobals globals = scene_depth_globals(scene, c.format);
+    DepthGlobals globals = frame_depth_globals(scene, cfg);
     stochz_ref::RefResult ref = stochz_ref::reference_depth(r.triangles, r.width, r.height, r.spp, cfg.scene.seed,
                                                             c.format, visit, &globals,
                                                             cfg.raster.defocus_coefficients == 6);
@@ -135,6 +135,7 @@ REF_TEST(chess_motion, unorm24, Unorm24)
 REF_TEST(chess_defocus, float32, Float32)
 REF_TEST(chess_motion_defocus, float32_complementary, Float32Complementary)
 REF_TEST(camera_motion, unorm16, Unorm16)
+TEST(SystemReference, chess_motion_defocus_grid8_descriptors) { run_case({"chess_motion_defocus", DepthFormat::Unorm24}, {"raster.descriptor_origin=grid8", "raster.tile_width=4", "raster.tile_height=4", "scene.width=320", "scene.height=180"}); }
 TEST(SystemReference, chess_defocus_6_coefficients) { run_case({"chess_defocus", DepthFormat::Unorm24}, {"raster.defocus_coefficients=6"}); }
 TEST(SystemReference, chess_motion_defocus_spp16_time_split) { run_case({"chess_motion_defocus", DepthFormat::Unorm24}, {"scene.spp=16", "raster.tile_samples=4", "scene.width=320", "scene.height=180"}); }
 TEST(SystemReference, chess_defocus_spp16_lens_split_no_hiz) { run_case({"chess_defocus", DepthFormat::Unorm24}, {"scene.spp=16", "raster.tile_samples=4", "raster.tile_split=lens", "hiz.algorithm=none", "scene.width=320", "scene.height=180"}); }
