@@ -82,6 +82,7 @@ TEST(Cli, HashIsInvariantUnderArchitectureOptions) {
         "--set ztest.tiles_in_flight=1 --set ztest.fifo_depth=1 --set raster.fifo_depth=1",
         "--set ztest.tiles_in_flight=64 --set raster.samples_per_cycle=1",
         "--preset paper3_raw_baseline",
+        "--preset paper3_4spp_16x16x1",
         "--set raster.tile_samples=1 --set raster.tile_height=4",
         "--set raster.tile_samples=2 --set raster.tile_split=lens",
     };
