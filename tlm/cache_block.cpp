@@ -3,6 +3,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "tlm/trace.h"
+
 #include "rtl_models/codec.h"
 
 namespace stochz {
@@ -18,6 +20,7 @@ CacheBlock::CacheBlock(sc_module_name name, const CacheConfig& cfg, double clock
     if (cfg.line_bytes % transaction_bytes || cfg.line_bytes < kLineBytes)
         throw std::invalid_argument("cache line not a multiple of the bus transaction");
     ready_.assign(size_t(model_.sets()) * model_.ways(), SC_ZERO_TIME);
+    if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
     target.register_b_transport(this, &CacheBlock::b_transport);
     target.register_transport_dbg(this, &CacheBlock::transport_dbg);
 }
@@ -58,6 +61,7 @@ void CacheBlock::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
         if (timed_) t = max_t(t, ready_[model_.slot_index(slot)]);  // a fill still in flight
     } else {
         ++misses_;
+        const sc_time miss_start = t;
         CacheModel::Victim v;
         slot = model_.victim_slot(addr, v);
         sc_time wb_done = t;
@@ -75,6 +79,7 @@ void CacheBlock::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
         (void)wb_done;
         model_.fill(slot, addr, false);
         ready_[model_.slot_index(slot)] = t;
+        if (trace_ >= 0) TraceRecorder::active()->complete(trace_, gp.is_read() ? "read miss" : "write miss", miss_start, t, addr);
     }
     uint8_t* sector = model_.data(slot) + (addr - model_.line_addr(addr));
     if (gp.is_read()) {

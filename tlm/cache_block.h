@@ -56,7 +56,8 @@ private:
     bool timed_;
     SlotCalendar port_;
     uint32_t transaction_bytes_;
-    std::vector<sc_time> ready_;  // per slot: when its fill completes (a hit waits for it)
+    std::vector<sc_time> ready_;
+    int trace_ = -1;  // per slot: when its fill completes (a hit waits for it)
     uint64_t hits_ = 0, misses_ = 0, evictions_ = 0, writebacks_ = 0;
     tlm::tlm_generic_payload mem_gp_;
 };

@@ -91,7 +91,9 @@ Inputs load_inputs(const Args& a) {
     if (!a.trace.empty()) {
         if (a.trace != "vcd" && a.trace != "perfetto")
             throw input_error("command line", "--trace", "unknown value \"" + a.trace + "\" (expected vcd | perfetto)");
-        throw input_error("command line", "--trace", "\"" + a.trace + "\" is not implemented yet");
+        if (a.trace == "vcd") throw input_error("command line", "--trace", "\"vcd\" is not implemented yet (perfetto is)");
+        if (in.cfg.timing.mode == "functional")
+            throw input_error("command line", "--trace", "a functional run has no simulated time to trace (use timing.mode=lt)");
     }
     in.scene = a.scene.empty() ? default_scene() : load_scene_file(a.scene);
     in.scene = resolve_scene_size(in.scene, in.cfg);
@@ -103,12 +105,14 @@ int cmd_run(const Args& a) {
     RunOptions opt;
     opt.keep_triangles = a.dump_triangles;
     opt.progress = !a.quiet && ::isatty(2);
+    if (a.trace == "perfetto") opt.trace_max_events = 2000000;
     FrameResult r = run_frame(in.scene, in.cfg, in.resolved, opt);
     OutputOptions o;
     o.dir = a.out;
     o.images = a.images;
     o.dump_triangles = a.dump_triangles;
     o.dump_samples = a.dump_samples;
+    o.trace = a.trace == "perfetto";
     write_outputs(o, in.scene, in.cfg, r);
     if (!a.quiet) std::cout << human_summary(r) << "  outputs in " << a.out << "/\n";
     return 0;

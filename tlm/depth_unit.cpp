@@ -6,6 +6,7 @@
 #include "rtl_models/depth_test_core.h"
 #include "rtl_models/tile_table.h"
 #include "tlm/line_access.h"
+#include "tlm/trace.h"
 
 namespace stochz {
 
@@ -20,6 +21,7 @@ DepthUnit::DepthUnit(sc_module_name name, const Config& cfg, const MemoryMap& ma
       pipe_(cfg.ztest.fifo_depth, cfg.ztest.tiles_in_flight, cycles(1, cfg.timing.clock_mhz)),
       words_(size_t(geo.samples_per_tile())) {
     tiles_in.on_receive([this](TileTxn& t, sc_time& d) { on_tile(t, d); });
+    if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
 }
 
 sc_time DepthUnit::line_access(tlm_utils::simple_initiator_socket<DepthUnit>& port, tlm::tlm_command cmd,
@@ -120,6 +122,7 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
         pipe_.retire(done);
     }
     if (timing_log_) timing_log_->push_back({t.tile_index, t.triangle_id, issue, done});
+    if (trace_ >= 0) TraceRecorder::active()->complete(trace_, header.clear ? "tile (first touch)" : "tile", issue, done, t.tile_index);
     delay = timed_ ? accepted - now : SC_ZERO_TIME;
 }
 

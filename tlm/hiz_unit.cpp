@@ -4,6 +4,7 @@
 
 #include "rtl_models/codec.h"
 #include "tlm/line_access.h"
+#include "tlm/trace.h"
 
 namespace stochz {
 
@@ -17,6 +18,7 @@ HizUnit::HizUnit(sc_module_name name, const Config& cfg, const MemoryMap& map)
       latency_(cycles(cfg.hiz.latency_cycles, cfg.timing.clock_mhz)),
       pipe_(cfg.raster.fifo_depth, cfg.hiz.latency_cycles + 1, cycles(1, cfg.timing.clock_mhz)) {
     culls_per_tile_.assign(map.tile_count, 0);
+    if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
     tiles_in.on_receive([this](TileTxn& t, sc_time& d) { on_tile(t, d); });
     feedback_in.on_receive([this](FeedbackTxn& f, sc_time& d) { on_feedback(f, d); });
 }
@@ -30,6 +32,7 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
     const sc_time arrival = now + delay;
     const sc_time accepted = timed_ ? pipe_.accept(arrival) : now;
     sc_time at = timed_ ? pipe_.issue(accepted) : now;
+    const sc_time started = at;
     ++tested_;
     CoarseDecision dec = CoarseDecision::Ambiguous;
     if (enabled_) {
@@ -56,6 +59,7 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
     }
     if (timed_) at += latency_;
     t.decision = dec;
+    if (trace_ >= 0) TraceRecorder::active()->complete(trace_, decision_name(dec), started, at, t.tile_index);
     if (log_) log_->push_back({t.triangle_id, t.tile_index, dec});
     switch (dec) {
         case CoarseDecision::Cull:

@@ -56,6 +56,7 @@ private:
     tlm::tlm_generic_payload gp_;
     std::vector<CoarseDecisionRecord>* log_ = nullptr;
     std::vector<uint32_t> culls_per_tile_;
+    int trace_ = -1;
     uint64_t tested_ = 0, culled_ = 0, passed_ = 0, ambiguous_ = 0, updates_ = 0, feedback_ = 0;
     double culled_16_ = 0;
 };

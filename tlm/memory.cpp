@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+#include "tlm/trace.h"
+
 namespace stochz {
 
 using namespace sc_core;
@@ -46,6 +48,7 @@ MemoryBus::MemoryBus(sc_module_name name, const MemoryMap& map, uint32_t transac
       timed_(timed) {
     clients.register_b_transport(this, &MemoryBus::b_transport);
     clients.register_transport_dbg(this, &MemoryBus::transport_dbg);
+    if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
 }
 
 void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
@@ -60,6 +63,10 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
         sc_time now = sc_time_stamp();
         sc_time start = calendar_.book(now + delay, slot_, now);
         delay = start + slot_ - now;
+        if (trace_ >= 0) {
+            static const char* names[kStreams][2] = {{"depth R", "depth W"}, {"hiz R", "hiz W"}, {"tile table R", "tile table W"}};
+            TraceRecorder::active()->complete(trace_, names[int(s)][gp.is_write() ? 1 : 0], start, start + slot_, gp.get_address());
+        }
     }
     to_memory->b_transport(gp, delay);
     if (!timed_) delay = SC_ZERO_TIME;

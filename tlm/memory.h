@@ -67,6 +67,7 @@ private:
     SlotCalendar calendar_;
     std::array<std::array<uint64_t, 2>, kStreams> bytes_{};
     uint64_t transactions_ = 0;
+    int trace_ = -1;
 };
 
 }  // namespace stochz

@@ -165,6 +165,7 @@ void write_outputs(const OutputOptions& o, const Scene& scene, const Config& cfg
                     }
             write_file(staging / "samples.bin", s.data(), s.size() * 4);
         }
+        if (o.trace) write_text(staging / "trace.json", r.trace_json);
         // Move into place: only files this run wrote are replaced.
         fs::create_directories(out);
         for (auto& e : fs::directory_iterator(staging)) {

@@ -16,6 +16,7 @@ struct OutputOptions {
     bool images = false;
     bool dump_triangles = false;
     bool dump_samples = false;
+    bool trace = false;  // trace.json (Chrome trace event format, for Perfetto)
 };
 
 void write_outputs(const OutputOptions& o, const Scene& scene, const Config& cfg, const FrameResult& r);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "tlm/trace.h"
+
 namespace stochz {
 
 using namespace sc_core;
@@ -16,12 +18,14 @@ Rasterizer::Rasterizer(sc_module_name name, const Config& cfg, const SamplePatte
       setup_time_(cycles(cfg.raster.setup_cycles, cfg.timing.clock_mhz)),
       pipe_(cfg.raster.fifo_depth, 1, cycles(1, cfg.timing.clock_mhz)) {
     triangles_in.on_receive([this](TriangleTxn& t, sc_time& d) { on_triangle(t, d); });
+    if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
 }
 
 void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
     const sc_time now = sc_time_stamp();
     const sc_time accepted = timed_ ? pipe_.accept(now + delay) : now;
     sc_time t = timed_ ? pipe_.issue(accepted, out_free_) + setup_time_ : now;
+    const sc_time started = t - setup_time_;
     ++in_;
     SetupResult res = setup_triangle(txn.tri, geo_, format_, setup_, &globals_, defocus6_);
     if (res != SetupResult::Ok) {
@@ -68,6 +72,7 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
     if (timed_) {
         out_free_ = t;
         pipe_.retire(t);
+        if (trace_ >= 0) TraceRecorder::active()->complete(trace_, "triangle", started, t, txn.id);
     }
     delay = timed_ ? accepted - now : SC_ZERO_TIME;
 }

@@ -13,6 +13,7 @@
 #include "tlm/frontend.h"
 #include "tlm/memory.h"
 #include "tlm/rasterizer.h"
+#include "tlm/trace.h"
 
 namespace stochz {
 
@@ -132,6 +133,9 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     auto wall0 = std::chrono::steady_clock::now();
     const TileGeometry geo = make_tile_geometry(cfg, scene.width, scene.height);
 
+    std::unique_ptr<TraceRecorder> trace;
+    if (opt.trace_max_events && cfg.timed()) trace = std::make_unique<TraceRecorder>(opt.trace_max_events);
+    TraceRecorder::set_active(trace.get());
     FrameResult r;
     r.width = geo.width;
     r.height = geo.height;
@@ -141,6 +145,8 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     if (opt.record_decisions) top->hiz.record_decisions(&r.decisions);
     top->frontend.set_progress(opt.progress);
     sc_start();
+    TraceRecorder::set_active(nullptr);
+    if (trace) r.trace_json = trace->json();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
     // Read the depth buffer back from memory through the tile table and the codec.

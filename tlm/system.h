@@ -29,6 +29,7 @@ struct RunOptions {
     bool keep_triangles = false;
     bool record_decisions = false;
     bool progress = false;
+    size_t trace_max_events = 0;  // > 0: record the transaction timeline (--trace perfetto)
 };
 
 struct FrameResult {
@@ -41,6 +42,7 @@ struct FrameResult {
     TileGeometry tile_geometry;
     nlohmann::json stats;                       // nested, every stats.json key
     std::string hash;
+    std::string trace_json;                     // with RunOptions::trace_max_events
 };
 
 // The tile layout of a frame: size, tiles, sample groups (with the pattern's strata).

@@ -3,6 +3,7 @@
 // latency, and exit code 2 with one clear line for every kind of bad input.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <set>
 
 #include "testbench/system/cli_util.h"
@@ -222,6 +223,8 @@ TEST(CliBadInput, UnknownPathsAndOptions) {
     expect_bad("run --set cache=4", "cache");
     expect_bad("run --preset paper9", "paper9");
     expect_bad("run --frobnicate", "--frobnicate");
+    expect_bad("run --trace gtkwave", "--trace");
+    expect_bad("run --trace perfetto --set timing.mode=functional", "--trace");
     expect_bad("run --dump everything", "--dump");
     expect_bad("frobnicate", "frobnicate");
     std::string cfg = temp_dir("cfg") + ".json";
@@ -278,4 +281,34 @@ TEST(Cli, ZeroMotionAndZeroApertureGiveTheStaticDepthBuffer) {
     EXPECT_FALSE(zero.stats["scene"]["effects"]["defocus"].get<bool>());
     EXPECT_EQ(zero.stats["raster"]["triangles_by_function"]["static_plane"], still.stats["raster"]["triangles_by_function"]["static_plane"]);
     EXPECT_EQ(zero.stats["depth_buffer"]["hash"], still.stats["depth_buffer"]["hash"]);
+}
+
+TEST(Cli, PerfettoTraceHoldsEveryBlocksTimeline) {
+    std::string out = temp_dir("trace");
+    CliRun r = run_cli("run --quiet --trace perfetto --out " + out, out);
+    ASSERT_EQ(r.rc, 0) << r.err;
+    auto t = nlohmann::json::parse(slurp(out + "/trace.json"));
+    std::map<int, std::string> tracks;
+    std::map<std::string, size_t> per_track;
+    double last_end = 0;
+    for (const auto& e : t["traceEvents"]) {
+        if (e["ph"] == "M") {
+            std::string n = e["args"]["name"];
+            tracks[e["tid"].get<int>()] = n.substr(0, n.find(" #"));  // lanes of one block
+            continue;
+        }
+        ASSERT_EQ(e["ph"], "X");
+        ASSERT_GE(e["dur"].get<double>(), 0.0);
+        ++per_track[tracks.at(e["tid"].get<int>())];
+        last_end = std::max(last_end, e["ts"].get<double>() + e["dur"].get<double>());
+    }
+    for (const char* b : {"stochz.rasterizer", "stochz.hiz", "stochz.depth_unit", "stochz.depth_cache", "stochz.bus"})
+        EXPECT_GT(per_track[b], 0u) << b;
+    // As many rasterizer events as triangles, bus events as transactions.
+    EXPECT_EQ(per_track["stochz.rasterizer"], r.stats["raster"]["triangles_in"].get<size_t>());
+    EXPECT_EQ(per_track["stochz.bus"], r.stats["memory"]["transactions"].get<size_t>());
+    EXPECT_EQ(per_track["stochz.depth_unit"], r.stats["ztest"]["tiles"].get<size_t>());
+    // Nothing ends after the frame.
+    EXPECT_LE(last_end, r.stats["frame"]["simulated_ns"].get<double>() / 1e3 + 1e-6);
+    fs::remove_all(out);
 }
