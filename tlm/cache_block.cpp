@@ -58,7 +58,11 @@ void CacheBlock::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
     CacheModel::Slot slot;
     if (model_.lookup(addr, slot)) {
         ++hits_;
-        if (timed_) t = max_t(t, ready_[model_.slot_index(slot)]);  // a fill still in flight
+        const sc_time ready = ready_[model_.slot_index(slot)];
+        if (timed_ && ready > t) {  // the line's fill is still in flight: wait for it (an MSHR merge)
+            ++hits_on_fill_;
+            t = ready;
+        }
     } else {
         ++misses_;
         const sc_time miss_start = t;
@@ -124,6 +128,7 @@ void CacheBlock::report(nlohmann::json& st, const std::string& p) const {
     st[p + ".misses"] = misses_;
     st[p + ".evictions"] = evictions_;
     st[p + ".writebacks"] = writebacks_;
+    st[p + ".hits_waiting_for_fill"] = hits_on_fill_;
 }
 
 }  // namespace stochz

@@ -58,7 +58,7 @@ private:
     uint32_t transaction_bytes_;
     std::vector<sc_time> ready_;
     int trace_ = -1;  // per slot: when its fill completes (a hit waits for it)
-    uint64_t hits_ = 0, misses_ = 0, evictions_ = 0, writebacks_ = 0;
+    uint64_t hits_ = 0, misses_ = 0, evictions_ = 0, writebacks_ = 0, hits_on_fill_ = 0;
     tlm::tlm_generic_payload mem_gp_;
 };
 
