@@ -30,7 +30,10 @@ json default_config_json() {
          {{"latency_ns", c.memory.latency_ns},
           {"bytes_per_cycle", c.memory.bytes_per_cycle},
           {"clock_mhz", c.memory.clock_mhz},
-          {"transaction_bytes", c.memory.transaction_bytes}}},
+          {"transaction_bytes", c.memory.transaction_bytes},
+          {"model", c.memory.model},
+          {"channels", c.memory.channels},
+          {"page_policy", c.memory.page_policy}}},
         {"timing", {{"mode", c.timing.mode}, {"quantum_ns", c.timing.quantum_ns},
                     {"clock_mhz", c.timing.clock_mhz}}},
         {"raster",
@@ -209,6 +212,10 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.memory.transaction_bytes = uint32_t(r.u("memory.transaction_bytes", 16, 64));
     if (c.memory.transaction_bytes != 16 && c.memory.transaction_bytes != 32 && c.memory.transaction_bytes != 64)
         throw input_error(file, "memory.transaction_bytes", "must be 16, 32 or 64");
+    c.memory.model = r.s("memory.model", {"fixed", "ddr4_2400", "lpddr4_3200", "gddr6_16g", "hbm2", "hbm2_14_14_14"},
+                         {"fixed", "ddr4_2400", "lpddr4_3200", "gddr6_16g", "hbm2", "hbm2_14_14_14"});
+    c.memory.channels = uint32_t(r.u("memory.channels", 1, 64));
+    c.memory.page_policy = r.s("memory.page_policy", {"open", "closed"}, {"open", "closed"});
     c.timing.mode = r.s("timing.mode", {"functional", "lt", "at"}, {"functional", "lt"});
     c.timing.quantum_ns = r.f("timing.quantum_ns", 0.0, 1e9, true);
     c.timing.clock_mhz = r.f("timing.clock_mhz", 0.0, 1e5, true);

@@ -38,6 +38,9 @@ struct Config {
         uint32_t bytes_per_cycle = 32;
         double clock_mhz = 1000.0;
         uint32_t transaction_bytes = 64;
+        std::string model = "fixed";  // fixed (latency_ns) | ddr4_2400 | lpddr4_3200 | gddr6_16g | hbm2 | hbm2_14_14_14
+        uint32_t channels = 1;         // DRAM channels (address-interleaved)
+        std::string page_policy = "open";  // open | closed
     } memory;
     struct Timing {
         std::string mode = "lt";  // functional | lt (at: issue 6)

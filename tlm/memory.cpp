@@ -14,6 +14,28 @@ Memory::Memory(sc_module_name name, uint64_t bytes, sc_time latency)
     target.register_transport_dbg(this, &Memory::transport_dbg);
 }
 
+Memory::Memory(sc_module_name name, uint64_t bytes, const DramConfig& dram, bool timed)
+    : sc_module(name), target("target"), store_(bytes, 0), dram_(std::make_unique<DramModel>(dram)), timed_(timed) {
+    target.register_b_transport(this, &Memory::b_transport);
+    target.register_transport_dbg(this, &Memory::transport_dbg);
+}
+
+void Memory::report(nlohmann::json& st) const {
+    st["memory.reads"] = reads_;
+    st["memory.writes"] = writes_;
+    st["memory.model"] = dram_ ? "dram" : "fixed";
+    if (!dram_) return;
+    DramStats d = dram_->stats();
+    st["memory.dram.row_hits"] = d.row_hits;
+    st["memory.dram.row_misses"] = d.row_misses;
+    st["memory.dram.row_conflicts"] = d.row_conflicts;
+    st["memory.dram.refresh_closures"] = d.refresh_closures;
+    st["memory.dram.refreshes"] = d.refreshes;
+    st["memory.dram.clamped_arrivals"] = d.clamped_arrivals;
+    st["memory.dram.mean_latency_ns"] = (d.reads + d.writes) ? double(d.total_latency_ps) / double(d.reads + d.writes) / 1e3 : 0.0;
+    st["memory.dram.peak_gb_per_s"] = dram_->peak_bytes_per_s() / 1e9;
+}
+
 bool Memory::access(tlm::tlm_generic_payload& gp) {
     uint64_t a = gp.get_address(), n = gp.get_data_length();
     if (a + n > store_.size() || a + n < a) {
@@ -32,8 +54,19 @@ bool Memory::access(tlm::tlm_generic_payload& gp) {
 
 void Memory::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
     if (!access(gp)) return;
-    if (gp.is_read()) { ++reads_; delay += latency_; }
-    else ++writes_;  // posted: the bus slot already carried the data
+    if (gp.is_read()) ++reads_;
+    else ++writes_;
+    if (dram_) {
+        if (!timed_) return;
+        const sc_time now = sc_time_stamp();
+        const uint64_t arrival_ps = uint64_t((now + delay).to_seconds() * 1e12 + 0.5);
+        const uint64_t done_ps = dram_->access(gp.get_address(), gp.is_write(), arrival_ps);
+        // A read returns when its data does; a write is posted (its bank and
+        // bus time are booked inside the model).
+        if (gp.is_read()) delay = sc_time(double(done_ps), sc_core::SC_PS) - now;
+        return;
+    }
+    if (gp.is_read()) delay += latency_;  // writes are posted: the bus slot already carried the data
 }
 
 unsigned int Memory::transport_dbg(tlm::tlm_generic_payload& gp) {

@@ -4,10 +4,14 @@
 // each transaction books its transfer slot on a SlotCalendar (order-
 // independent under temporal decoupling), then the memory's latency applies
 // to reads. Bytes are counted per stream (depth, HiZ, tile table) by address.
-// Memory: the backing store the depth buffer is finally read from. Fixed
-// access latency for now (the DRAM model with banks and rows is issue 6).
+// Memory: the backing store the depth buffer is finally read from, with
+// either a fixed access latency or the DRAM model of rtl_models/dram_model.h
+// (channels, banks, open rows, JEDEC-style timings, refresh; docs/DRAM.md):
+// a read completes when its last data beat does; a write is posted but
+// occupies its bank and the channel's data bus.
 #pragma once
 #include <array>
+#include <memory>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -17,6 +21,7 @@
 #include <tlm_utils/simple_initiator_socket.h>
 #include <tlm_utils/simple_target_socket.h>
 
+#include "rtl_models/dram_model.h"
 #include "tlm/memory_map.h"
 #include "tlm/timing.h"
 
@@ -27,6 +32,10 @@ public:
     tlm_utils::simple_target_socket<Memory> target;
 
     Memory(sc_core::sc_module_name name, uint64_t bytes, sc_time latency);
+    // With a DRAM timing model instead of the fixed latency (timed runs only).
+    Memory(sc_core::sc_module_name name, uint64_t bytes, const DramConfig& dram, bool timed);
+    const DramModel* dram() const { return dram_.get(); }
+    void report(nlohmann::json& stats) const;
     uint8_t* data() { return store_.data(); }
     const uint8_t* data() const { return store_.data(); }
     uint64_t size() const { return store_.size(); }
@@ -39,6 +48,8 @@ private:
     bool access(tlm::tlm_generic_payload& gp);
     std::vector<uint8_t> store_;
     sc_time latency_;
+    std::unique_ptr<DramModel> dram_;
+    bool timed_ = true;
     uint64_t reads_ = 0, writes_ = 0;
 };
 

@@ -63,12 +63,27 @@ nlohmann::json nest_dotted(const nlohmann::json& flat) {
 namespace {
 
 // Top module: owns every block and the bindings.
+std::unique_ptr<Memory> make_memory(const Config& cfg, const MemoryMap& map) {
+    if (cfg.memory.model == "fixed")
+        return std::make_unique<Memory>("memory", map.end, sc_time(cfg.memory.latency_ns, SC_NS));
+    DramTiming t = cfg.memory.model == "ddr4_2400"     ? DramTiming::DDR4_2400()
+                   : cfg.memory.model == "lpddr4_3200" ? DramTiming::LPDDR4_3200()
+                   : cfg.memory.model == "gddr6_16g"   ? DramTiming::GDDR6_16G()
+                   : cfg.memory.model == "hbm2"        ? DramTiming::HBM2()
+                                                       : DramTiming::HBM2_14_14_14();
+    DramConfig d = DramConfig::from(t, cfg.memory.channels);
+    d.request_bytes = cfg.memory.transaction_bytes;
+    d.policy = cfg.memory.page_policy == "closed" ? DramPagePolicy::Closed : DramPagePolicy::Open;
+    return std::make_unique<Memory>("memory", map.end, d, cfg.timed());
+}
+
 struct Top : sc_module {
     TileGeometry geo;
     MemoryMap map;
     SamplePattern pattern;
     DepthGlobals globals;
-    Memory memory;
+    std::unique_ptr<Memory> memory_ptr;
+    Memory& memory;
     MemoryBus bus;
     CodecUnit codec;
     CacheBlock depth_cache, hiz_cache, tile_table_cache;
@@ -80,7 +95,7 @@ struct Top : sc_module {
     Top(sc_module_name n, const Scene& scene, const Config& cfg, const TileGeometry& g)
         : sc_module(n), geo(g), map(g), pattern(int(cfg.scene.spp), cfg.scene.seed),
           globals(frame_depth_globals(scene, cfg)),
-          memory("memory", map.end, sc_time(cfg.memory.latency_ns, SC_NS)),
+          memory_ptr(make_memory(cfg, map)), memory(*memory_ptr),
           bus("bus", map, cfg.memory.transaction_bytes, cfg.memory.bytes_per_cycle, cfg.memory.clock_mhz,
               cfg.timed()),
           codec("codec", cfg.codec),
@@ -228,8 +243,7 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     top->hiz_cache.report(flat, "cache.hiz");
     top->tile_table_cache.report(flat, "cache.tile_table");
     top->bus.report(flat);
-    flat["memory.reads"] = top->memory.reads();
-    flat["memory.writes"] = top->memory.writes();
+    top->memory.report(flat);
     flat["depth_buffer.format"] = format_name(cfg.depth.format);
     flat["depth_buffer.hash"] = r.hash;
     r.stats = nest_dotted(flat);

@@ -76,6 +76,8 @@ TEST(Cli, HashIsInvariantUnderArchitectureOptions) {
         "--set cache.depth.line_bytes=128",
         "--set cache.depth.line_bytes=256 --set cache.hiz.line_bytes=128 --set memory.transaction_bytes=32",
         "--set memory.transaction_bytes=16",
+        "--set memory.model=ddr4_2400",
+        "--set memory.model=hbm2 --set memory.channels=8 --set memory.page_policy=closed",
         "--set memory.latency_ns=0",
         "--set memory.latency_ns=1000 --set memory.bytes_per_cycle=4",
         "--set timing.mode=functional",
@@ -202,6 +204,8 @@ TEST(CliBadInput, BadConfigValues) {
     expect_bad("run --set cache.depth.size_kb=big", "cache.depth.size_kb");
     expect_bad("run --set memory.latency_ns=-1", "memory.latency_ns");
     expect_bad("run --set memory.bytes_per_cycle=0", "memory.bytes_per_cycle");
+    expect_bad("run --set memory.model=sdram", "memory.model");
+    expect_bad("run --set memory.channels=0", "memory.channels");
     expect_bad("run --set raster.tile_width=3", "raster.tile_width");
     expect_bad("run --set raster.tile_width=64 --set raster.tile_height=64", "raster.tile_width");
     expect_bad("run --set scene.spp=3", "scene.spp");
@@ -311,4 +315,18 @@ TEST(Cli, PerfettoTraceHoldsEveryBlocksTimeline) {
     // Nothing ends after the frame.
     EXPECT_LE(last_end, r.stats["frame"]["simulated_ns"].get<double>() / 1e3 + 1e-6);
     fs::remove_all(out);
+}
+
+TEST(Cli, DramChannelsShortenABandwidthBoundFrame) {
+    auto t = [](const std::string& sets) {
+        CliRun r = run_default(sets);
+        EXPECT_EQ(r.rc, 0) << r.err;
+        return r.stats;
+    };
+    auto one = t("--set memory.model=ddr4_2400 --set memory.channels=1 --set memory.bytes_per_cycle=64");
+    auto four = t("--set memory.model=ddr4_2400 --set memory.channels=4 --set memory.bytes_per_cycle=64");
+    EXPECT_GT(one["memory"]["dram"]["row_hits"].get<uint64_t>(), 0u);
+    EXPECT_LT(four["frame"]["simulated_ns"].get<double>(), one["frame"]["simulated_ns"].get<double>());
+    EXPECT_EQ(four["memory"]["bytes"], one["memory"]["bytes"]);
+    EXPECT_EQ(four["depth_buffer"]["hash"], one["depth_buffer"]["hash"]);
 }
