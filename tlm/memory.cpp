@@ -1,5 +1,6 @@
 #include "tlm/memory.h"
 
+#include <cmath>
 #include <cstring>
 
 #include "tlm/trace.h"
@@ -92,17 +93,31 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
     Stream s = map_.stream_of(gp.get_address());
     bytes_[int(s)][gp.is_write() ? 1 : 0] += transaction_bytes_;
     ++transactions_;
+    const sc_time arrival = sc_time_stamp() + delay;
     if (timed_) {
         sc_time now = sc_time_stamp();
         sc_time start = calendar_.book(now + delay, slot_, now);
         delay = start + slot_ - now;
+        size_t bin = size_t(start.value() / series_bin_.value());
+        auto& ser = series_[int(s)];
+        if (bin >= ser.size()) ser.resize(bin + 1, 0);
+        ser[bin] += transaction_bytes_;
         if (trace_ >= 0) {
             static const char* names[kStreams][2] = {{"depth R", "depth W"}, {"hiz R", "hiz W"}, {"tile table R", "tile table W"}};
             TraceRecorder::active()->complete(trace_, names[int(s)][gp.is_write() ? 1 : 0], start, start + slot_, gp.get_address());
         }
     }
     to_memory->b_transport(gp, delay);
-    if (!timed_) delay = SC_ZERO_TIME;
+    if (!timed_) {
+        delay = SC_ZERO_TIME;
+        return;
+    }
+    const double lat_ns = (sc_time_stamp() + delay - arrival).to_seconds() * 1e9;
+    int b = 0;
+    while (b + 1 < kLatencyBuckets && lat_ns >= std::ldexp(1.0, b)) ++b;
+    const int w = gp.is_write() ? 1 : 0;
+    ++latency_hist_[int(s)][w][b];
+    latency_sum_ns_[int(s)][w] += lat_ns;
 }
 
 unsigned int MemoryBus::transport_dbg(int, tlm::tlm_generic_payload& gp) {
@@ -125,6 +140,21 @@ void MemoryBus::report(nlohmann::json& st) const {
     st["memory.bytes.total"] = total_bytes();
     st["memory.transactions"] = transactions_;
     st["memory.bus_busy_ns"] = busy_time().to_seconds() * 1e9;
+    // Per-stream latency histograms (log2 ns buckets) and bandwidth over simulated time.
+    for (int k = 0; k < kStreams; ++k)
+        for (int w = 0; w < 2; ++w) {
+            std::string p = std::string("memory.latency.") + stream_name(Stream(k)) + (w ? "_write" : "_read");
+            uint64_t n = 0;
+            for (uint64_t c : latency_hist_[k][w]) n += c;
+            int last = kLatencyBuckets - 1;
+            while (last > 0 && latency_hist_[k][w][last] == 0) --last;
+            st[p + ".count"] = n;
+            st[p + ".mean_ns"] = n ? latency_sum_ns_[k][w] / double(n) : 0.0;
+            st[p + ".log2_ns_buckets"] = std::vector<uint64_t>(latency_hist_[k][w].begin(), latency_hist_[k][w].begin() + last + 1);
+        }
+    st["memory.series.bin_ns"] = series_bin_.to_seconds() * 1e9;
+    for (int k = 0; k < kStreams; ++k)
+        st[std::string("memory.series.") + stream_name(Stream(k)) + "_bytes"] = series_[k];
     st["memory.bus_wait_ns"] = wait_time().to_seconds() * 1e9;
 }
 

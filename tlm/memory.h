@@ -78,6 +78,14 @@ private:
     SlotCalendar calendar_;
     std::array<std::array<uint64_t, 2>, kStreams> bytes_{};
     uint64_t transactions_ = 0;
+    // Latency from arrival at the bus to completion, per stream and direction,
+    // in log2 buckets of nanoseconds: bucket b holds [2^(b-1), 2^b) ns (b = 0: < 1 ns).
+    static constexpr int kLatencyBuckets = 24;
+    std::array<std::array<std::array<uint64_t, kLatencyBuckets>, 2>, kStreams> latency_hist_{};
+    std::array<std::array<double, 2>, kStreams> latency_sum_ns_{};
+    // Bytes per stream per bin of simulated time (by transfer start).
+    sc_time series_bin_ = sc_time(1, sc_core::SC_US);
+    std::array<std::vector<uint64_t>, kStreams> series_;
     int trace_ = -1;
 };
 

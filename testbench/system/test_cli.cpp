@@ -330,3 +330,26 @@ TEST(Cli, DramChannelsShortenABandwidthBoundFrame) {
     EXPECT_EQ(four["memory"]["bytes"], one["memory"]["bytes"]);
     EXPECT_EQ(four["depth_buffer"]["hash"], one["depth_buffer"]["hash"]);
 }
+
+TEST(Cli, LatencyHistogramsAndBandwidthSeriesAddUp) {
+    CliRun r = run_default("");
+    ASSERT_EQ(r.rc, 0) << r.err;
+    const auto& m = r.stats["memory"];
+    uint64_t hist_total = 0, series_total = 0;
+    for (const char* s : {"depth", "hiz", "tile_table"}) {
+        for (const char* d : {"_read", "_write"}) {
+            const auto& h = m["latency"][std::string(s) + d];
+            uint64_t n = 0;
+            for (auto c : h["log2_ns_buckets"]) n += c.get<uint64_t>();
+            EXPECT_EQ(n, h["count"].get<uint64_t>()) << s << d;
+            hist_total += n;
+        }
+        for (auto b : m["series"][std::string(s) + "_bytes"]) series_total += b.get<uint64_t>();
+    }
+    EXPECT_EQ(hist_total, m["transactions"].get<uint64_t>());
+    EXPECT_EQ(series_total, m["bytes"]["total"].get<uint64_t>());
+    // Reads wait at least the memory latency (100 ns default): nothing in buckets below 64 ns.
+    const auto& dr = m["latency"]["depth_read"]["log2_ns_buckets"];
+    for (size_t b = 0; b < dr.size() && b <= 6; ++b) EXPECT_EQ(dr[b].get<uint64_t>(), 0u) << "bucket " << b;
+    EXPECT_GE(m["latency"]["depth_read"]["mean_ns"].get<double>(), 100.0);
+}
