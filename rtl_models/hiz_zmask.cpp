@@ -29,13 +29,13 @@ void mirror_values(ZMaskEntry& e) {
 }
 
 // Listing 3 generalised, on the Less view. f in {Less, LessEqual, Always, NotEqual}.
-void update_less_view(CompareFunc f, ZMaskEntry& e, const SampleMask& cov, uint32_t lo,
+void update_less_view(CompareFunc f, ZMaskEntry& e, const ZMaskSamples& cov, uint32_t lo,
                       uint32_t hi) {
-    const SampleMask valid = e.valid();
-    SampleMask c = cov & valid;
+    const ZMaskSamples valid = e.valid();
+    ZMaskSamples c = cov & valid;
     if (c.none()) return;
     e.single = std::min(e.single, lo);  // Section 3 zmin update
-    SampleMask tri;
+    ZMaskSamples tri;
     switch (f) {
         case CompareFunc::Less:
         case CompareFunc::LessEqual:
@@ -90,15 +90,15 @@ ZMaskEntry ZMaskEntry::cleared(int n_samples, int n_layers, uint32_t clear_key, 
     return e;
 }
 
-SampleMask ZMaskEntry::valid() const {
-    SampleMask m;
+ZMaskSamples ZMaskEntry::valid() const {
+    ZMaskSamples m;
     for (int s = 0; s < n_samples; ++s) m.set(s);
     return m;
 }
 
-SampleMask ZMaskEntry::layer_mask(int i) const {
-    SampleMask m0 = (i & 1) ? sel0 : ~sel0;
-    SampleMask m1 = (i & 2) ? sel1 : ~sel1;
+ZMaskSamples ZMaskEntry::layer_mask(int i) const {
+    ZMaskSamples m0 = (i & 1) ? sel0 : ~sel0;
+    ZMaskSamples m1 = (i & 2) ? sel1 : ~sel1;
     return m0 & m1 & valid();
 }
 
@@ -109,7 +109,7 @@ void ZMaskEntry::set_layer(int s, int i) {
     sel1[s] = (i & 2) != 0;
 }
 
-void ZMaskEntry::assign(const SampleMask& m, int i) {
+void ZMaskEntry::assign(const ZMaskSamples& m, int i) {
     if (i & 1) sel0 |= m; else sel0 &= ~m;
     if (i & 2) sel1 |= m; else sel1 &= ~m;
 }
@@ -150,12 +150,12 @@ void convert_direction(ZMaskEntry& e, ZDirection to) {
     e.sel1.reset();
 }
 
-ZMaskTestResult zmask_coarse_test(CompareFunc f, const ZMaskEntry& e, const SampleMask& covered,
+ZMaskTestResult zmask_coarse_test(CompareFunc f, const ZMaskEntry& e, const ZMaskSamples& covered,
                                   uint32_t lo, uint32_t hi) {
     ZMaskTestResult r;
-    const SampleMask c = covered & e.valid();
+    const ZMaskSamples c = covered & e.valid();
     for (int i = 0; i < e.n_layers; ++i) {
-        SampleMask m = c & e.layer_mask(i);
+        ZMaskSamples m = c & e.layer_mask(i);
         if (m.none()) continue;
         switch (coarse_test(f, e.layer_interval(i), lo, hi)) {
             case CoarseDecision::Pass: r.pass |= m; break;
@@ -174,7 +174,7 @@ CoarseDecision zmask_coarse_test_nomask(CompareFunc f, const ZMaskEntry& e, uint
     return coarse_test(f, e.tile_interval(), lo, hi);
 }
 
-void zmask_update(CompareFunc f, bool depth_write, ZMaskEntry& e, const SampleMask& covered,
+void zmask_update(CompareFunc f, bool depth_write, ZMaskEntry& e, const ZMaskSamples& covered,
                   uint32_t lo, uint32_t hi) {
     if (!depth_write || f == CompareFunc::Never || f == CompareFunc::Equal) return;
     convert_direction(e, wanted_direction(f, e.dir));
@@ -187,7 +187,7 @@ void zmask_update(CompareFunc f, bool depth_write, ZMaskEntry& e, const SampleMa
     mirror_values(e);
 }
 
-MergeResult merge_closest_less(ZMaskEntry& e, uint32_t tri_bound, const SampleMask& tri_mask) {
+MergeResult merge_closest_less(ZMaskEntry& e, uint32_t tri_bound, const ZMaskSamples& tri_mask) {
     const int L = e.n_layers;
     // Candidate pairs in order; the smallest distance wins, later pairs win ties.
     MergeResult best{MergeChoice::TriWithLayer, 0, 0};
@@ -206,7 +206,7 @@ MergeResult merge_closest_less(ZMaskEntry& e, uint32_t tri_bound, const SampleMa
         e.layer[best.a] = std::max(e.layer[best.a], tri_bound);
         e.assign(tri_mask, best.a);
     } else {
-        SampleMask mb = e.layer_mask(best.b) & ~tri_mask;
+        ZMaskSamples mb = e.layer_mask(best.b) & ~tri_mask;
         e.layer[best.a] = std::max(e.layer[best.a], e.layer[best.b]);
         e.assign(mb, best.a);
         e.layer[best.b] = tri_bound;
@@ -380,6 +380,44 @@ void zmask_quantize_packed(DepthFormat f, ZMaskEntry& e) {
     const bool less = e.dir == ZDirection::Less;
     e.single = less ? down(e.single) : up(e.single);
     for (int i = 0; i < e.n_layers; ++i) e.layer[i] = less ? up(e.layer[i]) : down(e.layer[i]);
+}
+
+uint32_t zmask_entry_bytes(int n, int layers) {
+    uint32_t planes = layers > 2 ? 2 : 1;
+    uint32_t bytes = 4 + 4 + 4 * uint32_t(layers) + planes * uint32_t((n + 7) / 8);
+    uint32_t size = 16;
+    while (size < bytes) size *= 2;
+    return size;
+}
+
+void zmask_store(const ZMaskEntry& e, uint8_t* out) {
+    const uint32_t size = zmask_entry_bytes(e.n_samples, e.n_layers);
+    std::memset(out, 0, size);
+    out[0] = uint8_t(e.dir);
+    std::memcpy(out + 4, &e.single, 4);
+    for (int i = 0; i < e.n_layers; ++i) std::memcpy(out + 8 + 4 * i, &e.layer[i], 4);
+    uint8_t* p = out + 8 + 4 * e.n_layers;
+    const int nb = (e.n_samples + 7) / 8;
+    for (int s = 0; s < e.n_samples; ++s) {
+        if (e.sel0[size_t(s)]) p[s / 8] |= uint8_t(1u << (s % 8));
+        if (e.n_layers > 2 && e.sel1[size_t(s)]) p[nb + s / 8] |= uint8_t(1u << (s % 8));
+    }
+}
+
+ZMaskEntry zmask_load(const uint8_t* in, int n, int layers) {
+    ZMaskEntry e;
+    e.n_samples = n;
+    e.n_layers = layers;
+    e.dir = in[0] ? ZDirection::Greater : ZDirection::Less;
+    std::memcpy(&e.single, in + 4, 4);
+    for (int i = 0; i < layers; ++i) std::memcpy(&e.layer[i], in + 8 + 4 * i, 4);
+    const uint8_t* p = in + 8 + 4 * layers;
+    const int nb = (n + 7) / 8;
+    for (int s = 0; s < n; ++s) {
+        e.sel0[size_t(s)] = (p[s / 8] >> (s % 8)) & 1u;
+        if (layers > 2) e.sel1[size_t(s)] = (p[nb + s / 8] >> (s % 8)) & 1u;
+    }
+    return e;
 }
 
 }  // namespace stochz

@@ -25,7 +25,7 @@ namespace stochz {
 
 constexpr int kZMaskMaxSamples = 128;
 constexpr int kZMaskMaxLayers = 4;
-using SampleMask = std::bitset<kZMaskMaxSamples>;  // bit s = sample s
+using ZMaskSamples = std::bitset<kZMaskMaxSamples>;  // bit s = sample s
 
 enum class ZDirection : uint8_t { Less = 0, Greater = 1 };  // the per-tile direction bit
 
@@ -39,17 +39,17 @@ struct ZMaskEntry {
     ZDirection dir = ZDirection::Less;
     uint32_t single = 0;                  // Less: zmin.  Greater: zmax.
     uint32_t layer[kZMaskMaxLayers] = {};  // Less: zmax[i]. Greater: zmin[i].
-    SampleMask sel0, sel1;                 // selection bit planes (sel1 only when L > 2)
+    ZMaskSamples sel0, sel1;                 // selection bit planes (sel1 only when L > 2)
 
     // Fast-cleared tile: every sample holds clear_key, all in layer 0.
     static ZMaskEntry cleared(int n_samples, int n_layers, uint32_t clear_key,
                               ZDirection dir = ZDirection::Less);
 
-    SampleMask valid() const;               // bits 0..N-1
-    SampleMask layer_mask(int i) const;     // samples of layer i (within valid())
+    ZMaskSamples valid() const;               // bits 0..N-1
+    ZMaskSamples layer_mask(int i) const;     // samples of layer i (within valid())
     int layer_of(int s) const;
     void set_layer(int s, int i);
-    void assign(const SampleMask& m, int i);  // move the samples of m to layer i
+    void assign(const ZMaskSamples& m, int i);  // move the samples of m to layer i
     // Per-sample bounds implied by the entry.
     uint32_t lower_bound(int s) const;
     uint32_t upper_bound(int s) const;
@@ -57,6 +57,14 @@ struct ZMaskEntry {
     CoarseEntry layer_interval(int i) const;
     CoarseEntry tile_interval() const;
 };
+
+// Storage of an entry in the HiZ buffer (docs/HIZ_ZMASK.md, "In memory"):
+// byte 0 direction, bytes 4-7 the single bound, then the L layer bounds
+// (4 bytes each), then the selection bit planes (sel0, then sel1 when L > 2),
+// N/8 bytes each, little-endian; the size rounded up to a power of two >= 16.
+uint32_t zmask_entry_bytes(int n_samples, int n_layers);
+void zmask_store(const ZMaskEntry& e, uint8_t* out);  // zmask_entry_bytes() bytes
+ZMaskEntry zmask_load(const uint8_t* in, int n_samples, int n_layers);
 
 // Conservative direction switch (§4): Less -> Greater sets zmax = max of the
 // non-empty zmax layers, every zmin layer = zmin, clears the selection mask;
@@ -67,11 +75,11 @@ void convert_direction(ZMaskEntry& e, ZDirection to);
 // [lo_i, hi_i] is tested against [tri_zmin, tri_zmax] (coarse_test of
 // hiz_core.h), and the verdict is spread to the covered samples of that layer.
 struct ZMaskTestResult {
-    SampleMask pass, fail, ambiguous;  // disjoint, union = covered & valid
+    ZMaskSamples pass, fail, ambiguous;  // disjoint, union = covered & valid
     CoarseDecision decision;           // Cull: all covered fail (or none covered);
                                        // Pass: all covered pass; else Ambiguous
 };
-ZMaskTestResult zmask_coarse_test(CompareFunc f, const ZMaskEntry& e, const SampleMask& covered,
+ZMaskTestResult zmask_coarse_test(CompareFunc f, const ZMaskEntry& e, const ZMaskSamples& covered,
                                   uint32_t tri_zmin, uint32_t tri_zmax);
 
 // Listing 2: the test without the coverage mask, on [min lo, max hi] of the
@@ -85,7 +93,7 @@ CoarseDecision zmask_coarse_test_nomask(CompareFunc f, const ZMaskEntry& e, uint
 // coarse-culled samples may stay in, they satisfy the same bound). [tri_zmin,
 // tri_zmax] must bound the depth of every covered sample. Switches the
 // representation first if f needs the other one.
-void zmask_update(CompareFunc f, bool depth_write, ZMaskEntry& e, const SampleMask& covered,
+void zmask_update(CompareFunc f, bool depth_write, ZMaskEntry& e, const ZMaskSamples& covered,
                   uint32_t tri_zmin, uint32_t tri_zmax);
 
 // Listing 4 (prose rule, BRIEF §8): the triangle layer (bound tri_bound, samples
@@ -101,7 +109,7 @@ struct MergeResult {
     MergeChoice choice;
     int a, b;  // TriWithLayer: a = layer. LayerWithLayer: a < b, tri takes slot b
 };
-MergeResult merge_closest_less(ZMaskEntry& e, uint32_t tri_bound, const SampleMask& tri_mask);
+MergeResult merge_closest_less(ZMaskEntry& e, uint32_t tri_bound, const ZMaskSamples& tri_mask);
 
 // Exact feedback: what a depth unit can compute from the stored keys of the
 // tile *with the entry's current selection mask*: per layer the exact far

@@ -18,7 +18,8 @@ json default_config_json() {
                     {"line_bytes", k.line_bytes}};
     };
     return json{
-        {"hiz", {{"algorithm", c.hiz.algorithm}, {"latency_cycles", c.hiz.latency_cycles}}},
+        {"hiz", {{"algorithm", c.hiz.algorithm}, {"latency_cycles", c.hiz.latency_cycles},
+                 {"zmask_layers", c.hiz.zmask_layers}, {"zmask_samples", c.hiz.zmask_samples}}},
         {"codec",
          {{"name", c.codec.name},
           {"placement", c.codec.placement},
@@ -183,8 +184,11 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.hiz.algorithm = r.s("hiz.algorithm",
                           {"none", "oracle", "forward", "instant_feedback", "feedback", "zmask",
                            "packed_zmask", "tzslice"},
-                          {"none", "forward"});
+                          {"none", "forward", "zmask"});
     c.hiz.latency_cycles = uint32_t(r.u("hiz.latency_cycles", 0, 1000));
+    c.hiz.zmask_layers = uint32_t(r.u("hiz.zmask_layers", 2, 4));
+    c.hiz.zmask_samples = uint32_t(r.u("hiz.zmask_samples", 16, 128));
+    if (!pow2(c.hiz.zmask_samples)) throw input_error(file, "hiz.zmask_samples", "must be 16, 32, 64 or 128");
     c.codec.name = r.s("codec.name", {"raw", "depth_offset", "plane", "combined", "anchor", "aham11", "gpe"},
                        {"raw"});
     c.codec.placement = r.s("codec.placement", {"pre", "post"}, {"pre", "post"});
@@ -253,6 +257,10 @@ Config parse_config(const json& cfg, const std::string& file) {
     if (tile_samples > 4096)
         throw input_error(file, "raster.tile_width",
                           "tile of " + std::to_string(tile_samples) + " samples exceeds 4096");
+    if (c.hiz.algorithm == "zmask" && tile_samples % c.hiz.zmask_samples)
+        throw input_error(file, "hiz.zmask_samples",
+                          "ZMASK tiles of " + std::to_string(c.hiz.zmask_samples) + " samples do not divide a depth tile of " +
+                              std::to_string(tile_samples));
     if ((tile_samples * 4) % kLineBytes)
         throw input_error(file, "raster.tile_width",
                           "tile of " + std::to_string(tile_samples) +

@@ -22,8 +22,10 @@ struct CacheConfig {
 
 struct Config {
     struct Hiz {
-        std::string algorithm = "forward";  // none | forward (the family: issue 5)
+        std::string algorithm = "forward";  // none | forward | zmask (the rest of the family: issue 5)
         uint32_t latency_cycles = 4;
+        uint32_t zmask_layers = 2;          // ZMASK zmax layers (2-4)
+        uint32_t zmask_samples = 32;        // samples a ZMASK tile (Paper IV: 32); a depth tile holds several
     } hiz;
     struct Codec {
         std::string name = "raw";

@@ -12,12 +12,18 @@ using namespace sc_core;
 
 HizUnit::HizUnit(sc_module_name name, const Config& cfg, const MemoryMap& map)
     : sc_module(name), tiles_in("tiles_in"), tiles_out("tiles_out"), feedback_in("feedback_in"),
-      to_cache("to_cache"), enabled_(cfg.hiz.algorithm != "none"), timed_(cfg.timed()),
+      to_cache("to_cache"), enabled_(cfg.hiz.algorithm != "none"), zmask_(cfg.hiz.algorithm == "zmask"),
+      zn_(int(cfg.hiz.zmask_samples)), zl_(int(cfg.hiz.zmask_layers)),
+      zbytes_(zmask_entry_bytes(int(cfg.hiz.zmask_samples), int(cfg.hiz.zmask_layers))), timed_(cfg.timed()),
       format_(cfg.depth.format),
       samples_per_tile_(cfg.raster.tile_width * cfg.raster.tile_height * cfg.tile_samples()), map_(map),
       latency_(cycles(cfg.hiz.latency_cycles, cfg.timing.clock_mhz)),
       pipe_(cfg.raster.fifo_depth, cfg.hiz.latency_cycles + 1, cycles(1, cfg.timing.clock_mhz)) {
     culls_per_tile_.assign(map.tile_count, 0);
+    if (zmask_) {
+        sub_cov_.resize(samples_per_tile_ / uint32_t(zn_));
+        sub_entry_.resize(samples_per_tile_ / uint32_t(zn_));
+    }
     if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
     tiles_in.on_receive([this](TileTxn& t, sc_time& d) { on_tile(t, d); });
     feedback_in.on_receive([this](FeedbackTxn& f, sc_time& d) { on_feedback(f, d); });
@@ -35,7 +41,9 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
     const sc_time started = at;
     ++tested_;
     CoarseDecision dec = CoarseDecision::Ambiguous;
-    if (enabled_) {
+    if (zmask_) {
+        dec = zmask_tile(t, at);
+    } else if (enabled_) {
         uint64_t a = map_.hiz_addr(t.tile_index);
         uint64_t line = a - a % kLineBytes;
         uint8_t buf[kLineBytes];
@@ -78,6 +86,52 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
     }
     if (timed_) pipe_.retire(done);
     delay = timed_ ? accepted - now : SC_ZERO_TIME;
+}
+
+// ZMASK: the depth tile holds samples_per_tile / N ZMASK tiles of N samples,
+// each an entry of zmask_entry_bytes in the coarse buffer. Every ZMASK tile the
+// triangle covers is tested (Listing 1); the depth tile is culled only when all
+// of them are, and passes only when all of them do. The triangle's tile bounds
+// bound its samples in every ZMASK tile, so the update (Listings 3-4) uses them.
+CoarseDecision HizUnit::zmask_tile(const TileTxn& t, sc_time& at) {
+    const TriangleSetup& s = *t.setup;
+    const TileCoverage& c = *t.cov;
+    const int N = zn_, K = int(samples_per_tile_) / N;
+    bool all_cull = true, all_pass = true, any = false;
+    sc_time ready = at;
+    for (int k = 0; k < K; ++k) {
+        ZMaskSamples m;
+        for (int i = 0; i < N; ++i)
+            if (c.mask.test(k * N + i)) m.set(size_t(i));
+        sub_cov_[size_t(k)] = m;
+        if (m.none()) continue;
+        any = true;
+        uint64_t a = map_.hiz_addr(t.tile_index) + uint64_t(k) * zbytes_, line = a - a % kLineBytes;
+        uint8_t buf[kLineBytes];
+        ready = max_t(ready, line_access(tlm::TLM_READ_COMMAND, line, buf, at));
+        sub_entry_[size_t(k)] = zmask_load(buf + (a - line), N, zl_);
+        ZMaskTestResult r = zmask_coarse_test(s.state.compare, sub_entry_[size_t(k)], m, c.zmin_key, c.zmax_key);
+        all_cull = all_cull && r.decision == CoarseDecision::Cull;
+        all_pass = all_pass && r.decision == CoarseDecision::Pass;
+    }
+    at = ready;
+    if (!any || all_cull) return CoarseDecision::Cull;
+    for (int k = 0; k < K; ++k) {
+        if (sub_cov_[size_t(k)].none()) continue;
+        ZMaskEntry u = sub_entry_[size_t(k)];
+        zmask_update(s.state.compare, s.state.depth_write, u, sub_cov_[size_t(k)], c.zmin_key, c.zmax_key);
+        uint8_t before[kLineBytes], after[kLineBytes];
+        zmask_store(sub_entry_[size_t(k)], before);
+        zmask_store(u, after);
+        if (std::memcmp(before, after, zbytes_) == 0) continue;
+        ++updates_;
+        uint64_t a = map_.hiz_addr(t.tile_index) + uint64_t(k) * zbytes_, line = a - a % kLineBytes;
+        uint8_t buf[kLineBytes];
+        line_access(tlm::TLM_READ_COMMAND, line, buf, at);  // the other entries of the line
+        std::memcpy(buf + (a - line), after, zbytes_);
+        line_access(tlm::TLM_WRITE_COMMAND, line, buf, at);
+    }
+    return all_pass ? CoarseDecision::Pass : CoarseDecision::Ambiguous;
 }
 
 void HizUnit::on_feedback(FeedbackTxn&, sc_time&) {

@@ -2,6 +2,8 @@
 // and written through the HiZ cache on the memory bus (Paper IV).
 //   none     every tile is ambiguous; no coarse buffer traffic
 //   forward  zmin/zmax test and forward update (rtl_models/hiz_core.h)
+//   zmask    Paper IV's layered entries with a selection mask, per ZMASK tile
+//            of hiz.zmask_samples samples (rtl_models/hiz_zmask.h)
 // Culled tiles stop here; the rest go to the depth unit with the decision.
 // `feedback_in` is the depth unit's channel back to HiZ (zmax feedback of the
 // later algorithms); FORWARD by definition ignores it.
@@ -14,6 +16,7 @@
 #include <tlm>
 #include <tlm_utils/simple_initiator_socket.h>
 
+#include "rtl_models/hiz_zmask.h"
 #include "tlm/config.h"
 #include "tlm/memory_map.h"
 #include "tlm/payloads.h"
@@ -47,7 +50,14 @@ private:
     void on_feedback(FeedbackTxn& f, sc_time& delay);
     sc_time line_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at);
 
-    bool enabled_, timed_;
+    CoarseDecision zmask_tile(const TileTxn& t, sc_time& at);
+
+    bool enabled_, zmask_;
+    int zn_, zl_;
+    uint32_t zbytes_;
+    bool timed_;
+    std::vector<ZMaskSamples> sub_cov_;
+    std::vector<ZMaskEntry> sub_entry_;
     DepthFormat format_;
     uint32_t samples_per_tile_;
     MemoryMap map_;

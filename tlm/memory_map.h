@@ -23,16 +23,19 @@ struct MemoryMap {
     uint64_t depth_base = 0, hiz_base = 0, tile_table_base = 0, end = 0;
 
     static uint64_t align(uint64_t v) { return (v + 4095) & ~uint64_t(4095); }
-    explicit MemoryMap(const TileGeometry& g = TileGeometry{}) {
+    uint64_t hiz_bytes = kHizEntryBytes;  // coarse-buffer bytes a tile (8 for FORWARD, more for ZMASK)
+
+    explicit MemoryMap(const TileGeometry& g = TileGeometry{}, uint64_t hiz_bytes_per_tile = kHizEntryBytes) {
         tile_count = uint64_t(g.tile_count());
         tile_bytes = uint64_t(g.tile_bytes());
+        hiz_bytes = hiz_bytes_per_tile;
         depth_base = 0;
         hiz_base = align(depth_base + tile_count * tile_bytes);
-        tile_table_base = align(hiz_base + tile_count * kHizEntryBytes);
+        tile_table_base = align(hiz_base + tile_count * hiz_bytes);
         end = align(tile_table_base + tile_count * 4);
     }
     uint64_t tile_addr(uint64_t tile) const { return depth_base + tile * tile_bytes; }
-    uint64_t hiz_addr(uint64_t tile) const { return hiz_base + tile * kHizEntryBytes; }
+    uint64_t hiz_addr(uint64_t tile) const { return hiz_base + tile * hiz_bytes; }
     uint64_t header_addr(uint64_t tile) const { return tile_table_base + tile * 4; }
     Stream stream_of(uint64_t addr) const {
         if (addr >= tile_table_base) return Stream::TileTable;

@@ -6,6 +6,7 @@
 
 #include "rtl_models/frontend_core.h"
 #include "rtl_models/hash.h"
+#include "rtl_models/hiz_zmask.h"
 #include "rtl_models/tile_table.h"
 #include "tlm/cache_block.h"
 #include "tlm/codec_unit.h"
@@ -63,6 +64,13 @@ nlohmann::json nest_dotted(const nlohmann::json& flat) {
 namespace {
 
 // Top module: owns every block and the bindings.
+// Coarse-buffer bytes a depth tile: 8 for FORWARD, the ZMASK entries of its ZMASK tiles.
+uint64_t hiz_bytes_per_tile(const Config& cfg, const TileGeometry& g) {
+    if (cfg.hiz.algorithm != "zmask") return kHizEntryBytes;
+    return uint64_t(g.samples_per_tile() / int(cfg.hiz.zmask_samples)) *
+           zmask_entry_bytes(int(cfg.hiz.zmask_samples), int(cfg.hiz.zmask_layers));
+}
+
 std::unique_ptr<Memory> make_memory(const Config& cfg, const MemoryMap& map) {
     if (cfg.memory.model == "fixed")
         return std::make_unique<Memory>("memory", map.end, sc_time(cfg.memory.latency_ns, SC_NS));
@@ -93,7 +101,7 @@ struct Top : sc_module {
     GeometryFrontEnd frontend;
 
     Top(sc_module_name n, const Scene& scene, const Config& cfg, const TileGeometry& g)
-        : sc_module(n), geo(g), map(g), pattern(int(cfg.scene.spp), cfg.scene.seed),
+        : sc_module(n), geo(g), map(g, hiz_bytes_per_tile(cfg, g)), pattern(int(cfg.scene.spp), cfg.scene.seed),
           globals(frame_depth_globals(scene, cfg)),
           memory_ptr(make_memory(cfg, map)), memory(*memory_ptr),
           bus("bus", map, cfg.memory.transaction_bytes, cfg.memory.bytes_per_cycle, cfg.memory.clock_mhz,
@@ -117,7 +125,7 @@ struct Top : sc_module {
         hiz_cache.to_memory.bind(bus.clients);
         tile_table_cache.to_memory.bind(bus.clients);
         bus.to_memory.bind(memory.target);
-        fast_clear(cfg.depth.format);
+        fast_clear(cfg);
         frontend.on_frame_end = [this](const sc_time& at) {
             sc_time t = max_t(at, max_t(depth_unit.last_retire(), max_t(hiz.last_retire(), raster.last_retire())));
             sc_time end = depth_cache.flush(t);
@@ -130,14 +138,24 @@ struct Top : sc_module {
     // The clear before the frame: every tile-table header gets its clear bit
     // and every coarse entry the clear depth. Done by the previous frame's
     // clear command, so not counted as this frame's traffic.
-    void fast_clear(DepthFormat f) {
+    void fast_clear(const Config& cfg) {
+        const DepthFormat f = cfg.depth.format;
         uint8_t* m = memory.data();
         uint32_t h = TileHeader{}.pack();
         uint32_t k = depth_key(f, clear_word(f));
+        const bool zm = cfg.hiz.algorithm == "zmask";
+        const int zn = int(cfg.hiz.zmask_samples), zl = int(cfg.hiz.zmask_layers);
+        const uint32_t zb = zmask_entry_bytes(zn, zl);
+        uint8_t cleared[64];
+        if (zm) zmask_store(ZMaskEntry::cleared(zn, zl, k), cleared);
         for (uint64_t i = 0; i < map.tile_count; ++i) {
             std::memcpy(m + map.header_addr(i), &h, 4);
-            std::memcpy(m + map.hiz_addr(i), &k, 4);
-            std::memcpy(m + map.hiz_addr(i) + 4, &k, 4);
+            if (zm) {
+                for (uint64_t s = 0; s < map.hiz_bytes / zb; ++s) std::memcpy(m + map.hiz_addr(i) + s * zb, cleared, zb);
+            } else {
+                std::memcpy(m + map.hiz_addr(i), &k, 4);
+                std::memcpy(m + map.hiz_addr(i) + 4, &k, 4);
+            }
         }
     }
 };
@@ -203,7 +221,20 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     if (bad_headers) throw std::logic_error("tile table holds malformed headers after the frame");
     // Final coarse buffer, for the HiZ images and conservativeness checks.
     r.coarse.resize(top->map.tile_count);
+    const bool zm = cfg.hiz.algorithm == "zmask";
+    const int zn = int(cfg.hiz.zmask_samples), zl = int(cfg.hiz.zmask_layers);
     for (uint64_t i = 0; i < top->map.tile_count; ++i) {
+        if (zm) {  // the union of the tile's ZMASK entries
+            const uint32_t zb = zmask_entry_bytes(zn, zl);
+            CoarseEntry u{UINT32_MAX, 0};
+            for (uint64_t s = 0; s < top->map.hiz_bytes / zb; ++s) {
+                CoarseEntry e = zmask_load(mem + top->map.hiz_addr(i) + s * zb, zn, zl).tile_interval();
+                u.zmin_key = std::min(u.zmin_key, e.zmin_key);
+                u.zmax_key = std::max(u.zmax_key, e.zmax_key);
+            }
+            r.coarse[i] = u;
+            continue;
+        }
         std::memcpy(&r.coarse[i].zmin_key, mem + top->map.hiz_addr(i), 4);
         std::memcpy(&r.coarse[i].zmax_key, mem + top->map.hiz_addr(i) + 4, 4);
     }

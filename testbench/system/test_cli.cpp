@@ -86,6 +86,8 @@ TEST(Cli, HashIsInvariantUnderArchitectureOptions) {
         "--set ztest.tiles_in_flight=64 --set raster.samples_per_cycle=1",
         "--preset paper3_raw_baseline",
         "--preset paper3_4spp_16x16x1",
+        "--set hiz.algorithm=zmask",
+        "--set hiz.algorithm=zmask --set hiz.zmask_layers=4 --set hiz.zmask_samples=16",
         "--set raster.tile_samples=1 --set raster.tile_height=4",
         "--set raster.tile_samples=2 --set raster.tile_split=lens",
     };
@@ -196,7 +198,9 @@ TEST(CliBadInput, MalformedSceneJson) {
 
 TEST(CliBadInput, BadConfigValues) {
     expect_bad("run --set hiz.algorithm=bogus", "hiz.algorithm");
-    expect_bad("run --set hiz.algorithm=zmask", "not implemented");  // a real value not built yet
+    expect_bad("run --set hiz.algorithm=packed_zmask", "not implemented");  // a real value not built yet
+    expect_bad("run --set hiz.algorithm=zmask --set hiz.zmask_samples=48", "hiz.zmask_samples");
+    expect_bad("run --set hiz.algorithm=zmask --set hiz.zmask_layers=5", "hiz.zmask_layers");
     expect_bad("run --set codec.name=aham11", "codec.name");
     expect_bad("run --set timing.mode=at", "timing.mode");
     expect_bad("run --set cache.depth.size_kb=0", "cache.depth.size_kb");
@@ -352,4 +356,14 @@ TEST(Cli, LatencyHistogramsAndBandwidthSeriesAddUp) {
     const auto& dr = m["latency"]["depth_read"]["log2_ns_buckets"];
     for (size_t b = 0; b < dr.size() && b <= 6; ++b) EXPECT_EQ(dr[b].get<uint64_t>(), 0u) << "bucket " << b;
     EXPECT_GE(m["latency"]["depth_read"]["mean_ns"].get<double>(), 100.0);
+}
+
+TEST(Cli, ZmaskCullsMoreThanForward) {
+    CliRun fwd = run_default("", "large_terrain.json");
+    CliRun zm = run_default("--set hiz.algorithm=zmask", "large_terrain.json");
+    ASSERT_EQ(fwd.rc, 0);
+    ASSERT_EQ(zm.rc, 0) << zm.err;
+    EXPECT_GT(zm.stats["hiz"]["culled_16"].get<double>(), fwd.stats["hiz"]["culled_16"].get<double>());
+    EXPECT_LT(zm.stats["ztest"]["samples_tested"].get<uint64_t>(), fwd.stats["ztest"]["samples_tested"].get<uint64_t>());
+    EXPECT_EQ(zm.stats["depth_buffer"]["hash"], fwd.stats["depth_buffer"]["hash"]);
 }

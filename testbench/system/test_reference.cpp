@@ -140,6 +140,13 @@ TEST(SystemReference, chess_defocus_6_coefficients) { run_case({"chess_defocus",
 TEST(SystemReference, chess_motion_defocus_spp16_time_split) { run_case({"chess_motion_defocus", DepthFormat::Unorm24}, {"scene.spp=16", "raster.tile_samples=4", "scene.width=320", "scene.height=180"}); }
 TEST(SystemReference, chess_defocus_spp16_lens_split_no_hiz) { run_case({"chess_defocus", DepthFormat::Unorm24}, {"scene.spp=16", "raster.tile_samples=4", "raster.tile_split=lens", "hiz.algorithm=none", "scene.width=320", "scene.height=180"}); }
 
+// ZMASK HiZ (Paper IV): every decision conservative, buffer bit-exact.
+TEST(SystemReference, default_zmask) { run_case({"default", DepthFormat::Unorm24}, {"hiz.algorithm=zmask"}); }
+TEST(SystemReference, render_states_zmask_3_layers) { run_case({"render_states", DepthFormat::Float32Complementary}, {"hiz.algorithm=zmask", "hiz.zmask_layers=3"}); }
+TEST(SystemReference, large_terrain_zmask) { run_case({"large_terrain", DepthFormat::Unorm24}, {"hiz.algorithm=zmask"}); }
+TEST(SystemReference, engine_zmask_4_layers_64) { run_case({"engine", DepthFormat::Float32}, {"hiz.algorithm=zmask", "hiz.zmask_layers=4", "hiz.zmask_samples=64"}); }
+TEST(SystemReference, chess_motion_zmask) { run_case({"chess_motion", DepthFormat::Unorm24}, {"hiz.algorithm=zmask", "scene.width=480", "scene.height=270"}); }
+
 // Architecture variations still match the reference (and so each other).
 TEST(SystemReference, default_spp1_tiles4x4) { run_case({"default", DepthFormat::Unorm24}, {"scene.spp=1", "raster.tile_width=4", "raster.tile_height=4"}); }
 TEST(SystemReference, default_spp16_tiles4x4_functional) { run_case({"default", DepthFormat::Float32}, {"scene.spp=16", "raster.tile_width=4", "raster.tile_height=4", "timing.mode=functional"}); }

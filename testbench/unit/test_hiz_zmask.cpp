@@ -18,8 +18,8 @@ using namespace stochz;
 
 namespace {
 
-SampleMask range_mask(int from, int to) {  // [from, to)
-    SampleMask m;
+ZMaskSamples range_mask(int from, int to) {  // [from, to)
+    ZMaskSamples m;
     for (int s = from; s < to; ++s) m.set(s);
     return m;
 }
@@ -38,8 +38,8 @@ CompareFunc pick_func(std::mt19937& rng, Family fam) {
     return (rng() & 1) ? less[rng() % 2] : greater[rng() % 2];
 }
 
-SampleMask random_cover(std::mt19937& rng, int n) {
-    SampleMask m;
+ZMaskSamples random_cover(std::mt19937& rng, int n) {
+    ZMaskSamples m;
     switch (rng() % 5) {
         case 0: return range_mask(0, n);  // full
         case 1: {  // contiguous run (edge of a triangle)
@@ -87,7 +87,7 @@ void run_sequence(std::mt19937& rng, const SimOptions& o, int steps, Stats& st) 
     for (int step = 0; step < steps; ++step) {
         CompareFunc f = pick_func(rng, o.fam);
         bool write = rng() % 6 != 0;
-        SampleMask cov = random_cover(rng, n);
+        ZMaskSamples cov = random_cover(rng, n);
         uint32_t lo = rng() % o.key_range;
         uint32_t hi = uint32_t(std::min<uint64_t>(o.key_range - 1, uint64_t(lo) + rng() % (o.key_range / 4 + 1)));
         uint32_t zlo = UINT32_MAX, zhi = 0;
@@ -253,7 +253,7 @@ TEST(HizZMask, LayeredOcclusionCullsWhereForwardCannot) {
     const uint32_t clear = 1000;
     ZMaskEntry e = ZMaskEntry::cleared(32, 2, clear);
     CoarseEntry fwd{clear, clear};
-    const SampleMask half = range_mask(0, 16), all = e.valid();
+    const ZMaskSamples half = range_mask(0, 16), all = e.valid();
     const CompareFunc f = CompareFunc::Less;
     // A: near, half the tile.
     zmask_update(f, true, e, half, 100, 110);
@@ -299,8 +299,8 @@ ZMaskEntry two_layers(uint32_t z0, uint32_t z1) {
     e.assign(range_mask(16, 32), 1);
     return e;
 }
-SampleMask tri_samples() {
-    SampleMask m;
+ZMaskSamples tri_samples() {
+    ZMaskSamples m;
     for (int s : {0, 1, 16, 17}) m.set(s);
     return m;
 }
@@ -374,7 +374,7 @@ TEST(HizZMask, MergeThreeLayersPicksClosestPair) {
     e.layer[2] = 205;
     e.assign(range_mask(10, 20), 1);
     e.assign(range_mask(20, 32), 2);
-    SampleMask t;
+    ZMaskSamples t;
     t.set(0);
     t.set(10);
     t.set(20);
@@ -393,7 +393,7 @@ TEST(HizZMask, MergeThreeLayersPicksClosestPair) {
 TEST(HizZMask, GreaterRepresentationMirrorsLess) {
     // Greater family on a tile cleared to 0 (near = large keys).
     ZMaskEntry e = ZMaskEntry::cleared(32, 2, 0, ZDirection::Greater);
-    const SampleMask half = range_mask(0, 16), all = e.valid();
+    const ZMaskSamples half = range_mask(0, 16), all = e.valid();
     zmask_update(CompareFunc::Greater, true, e, half, 890, 900);
     EXPECT_EQ(e.single, 900u);     // zmax
     EXPECT_EQ(e.layer[1], 890u);   // zmin of layer 1 (the near half)
@@ -413,7 +413,7 @@ TEST(HizZMask, GreaterRepresentationMirrorsLess) {
 
 TEST(HizZMask, FeedbackTightensToExactLayerBounds) {
     ZMaskEntry e = ZMaskEntry::cleared(32, 2, 1000);
-    const SampleMask half = range_mask(0, 16);
+    const ZMaskSamples half = range_mask(0, 16);
     zmask_update(CompareFunc::Less, true, e, half, 100, 200);
     std::vector<uint32_t> buf(32, 1000);
     for (int s = 0; s < 16; ++s) buf[s] = 120 + uint32_t(s);
