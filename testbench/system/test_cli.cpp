@@ -87,6 +87,7 @@ TEST(Cli, HashIsInvariantUnderArchitectureOptions) {
         "--preset paper3_raw_baseline",
         "--preset paper3_4spp_16x16x1",
         "--set hiz.algorithm=zmask",
+        "--preset paper4_zmask",
         "--set hiz.algorithm=zmask --set hiz.zmask_layers=4 --set hiz.zmask_samples=16",
         "--set raster.tile_samples=1 --set raster.tile_height=4",
         "--set raster.tile_samples=2 --set raster.tile_split=lens",
