@@ -40,6 +40,7 @@ void forward_update(CompareFunc f, bool depth_write, CoarseEntry& tile, uint32_t
 struct FeedbackMessage {
     uint32_t tile_index;
     uint32_t zmin_key, zmax_key;
+    uint32_t triangle_id;  // the tile's state after this triangle's depth test
 };
 
 }  // namespace stochz

@@ -19,7 +19,8 @@ json default_config_json() {
     };
     return json{
         {"hiz", {{"algorithm", c.hiz.algorithm}, {"latency_cycles", c.hiz.latency_cycles},
-                 {"zmask_layers", c.hiz.zmask_layers}, {"zmask_samples", c.hiz.zmask_samples}}},
+                 {"zmask_layers", c.hiz.zmask_layers}, {"zmask_samples", c.hiz.zmask_samples},
+                 {"feedback_latency_ns", c.hiz.feedback_latency_ns}}},
         {"codec",
          {{"name", c.codec.name},
           {"placement", c.codec.placement},
@@ -184,9 +185,10 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.hiz.algorithm = r.s("hiz.algorithm",
                           {"none", "oracle", "forward", "instant_feedback", "feedback", "zmask",
                            "packed_zmask", "tzslice"},
-                          {"none", "forward", "zmask"});
+                          {"none", "forward", "instant_feedback", "feedback", "zmask"});
     c.hiz.latency_cycles = uint32_t(r.u("hiz.latency_cycles", 0, 1000));
     c.hiz.zmask_layers = uint32_t(r.u("hiz.zmask_layers", 2, 4));
+    c.hiz.feedback_latency_ns = r.f("hiz.feedback_latency_ns", 0.0, 1e9);
     c.hiz.zmask_samples = uint32_t(r.u("hiz.zmask_samples", 16, 128));
     if (!pow2(c.hiz.zmask_samples)) throw input_error(file, "hiz.zmask_samples", "must be 16, 32, 64 or 128");
     c.codec.name = r.s("codec.name", {"raw", "depth_offset", "plane", "combined", "anchor", "aham11", "gpe"},

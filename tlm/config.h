@@ -26,6 +26,7 @@ struct Config {
         uint32_t latency_cycles = 4;
         uint32_t zmask_layers = 2;          // ZMASK zmax layers (2-4)
         uint32_t zmask_samples = 32;        // samples a ZMASK tile (Paper IV: 32); a depth tile holds several
+        double feedback_latency_ns = 100.0; // feedback: extra delay of a zmax message on its way to HiZ
     } hiz;
     struct Codec {
         std::string name = "raw";

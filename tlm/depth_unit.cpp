@@ -1,5 +1,6 @@
 #include "tlm/depth_unit.h"
 
+#include <algorithm>
 #include <cstring>
 
 #include "rtl_models/codec.h"
@@ -21,6 +22,8 @@ DepthUnit::DepthUnit(sc_module_name name, const Config& cfg, const MemoryMap& ma
       pipe_(cfg.ztest.fifo_depth, cfg.ztest.tiles_in_flight, cycles(1, cfg.timing.clock_mhz)),
       words_(size_t(geo.samples_per_tile())) {
     tiles_in.on_receive([this](TileTxn& t, sc_time& d) { on_tile(t, d); });
+    feedback_ = cfg.hiz.algorithm == "instant_feedback" || cfg.hiz.algorithm == "feedback";
+    feedback_latency_ = cfg.hiz.algorithm == "feedback" ? sc_time(cfg.hiz.feedback_latency_ns, SC_NS) : SC_ZERO_TIME;
     if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
 }
 
@@ -68,6 +71,7 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
     }
     const uint64_t base = map_.tile_addr(t.tile_index);
     sc_time data_ready = at;
+    const bool header_was_clear = header.clear;
     if (header.clear) {
         ++tiles_cleared_;
         std::fill(words_.begin(), words_.end(), clear_word(format_));
@@ -117,6 +121,37 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
         sc_time c = line_access(to_tile_table, tlm::TLM_WRITE_COMMAND, hline, hbuf, compute_done);
         done = max_t(done, c);
     }
+    if (feedback_ && r.written) {
+        // The tile's exact bounds after this triangle: the lines this tile
+        // access did not hold are read with debug transport (the depth unit
+        // knows the whole tile, as Paper IV's tile cache does; no traffic).
+        uint32_t lo = UINT32_MAX, hi = 0;
+        uint8_t line_buf[kLineBytes];
+        for (uint32_t l = 0; l < lines; ++l) {
+            const uint32_t* w = &words_[l * kSamplesPerLine];
+            bool held = header_was_clear || touched[l];
+            if (!held) {
+                tlm::tlm_generic_payload dbg;
+                dbg.set_command(tlm::TLM_READ_COMMAND);
+                dbg.set_address(base + l * kLineBytes);
+                dbg.set_data_ptr(line_buf);
+                dbg.set_data_length(kLineBytes);
+                dbg.set_streaming_width(kLineBytes);
+                to_depth_cache->transport_dbg(dbg);
+                w = reinterpret_cast<const uint32_t*>(line_buf);
+            }
+            for (uint32_t i = 0; i < kSamplesPerLine; ++i) {
+                uint32_t k = depth_key(format_, w[i]);
+                lo = std::min(lo, k);
+                hi = std::max(hi, k);
+            }
+        }
+        FeedbackTxn fb;
+        fb.msg = FeedbackMessage{t.tile_index, lo, hi, t.triangle_id};
+        sc_time d = timed_ ? done + feedback_latency_ - now : SC_ZERO_TIME;
+        feedback_out.send(fb, d);
+        ++feedback_sent_;
+    }
     if (timed_) {
         scoreboard_[t.tile_index] = done;
         pipe_.retire(done);
@@ -138,6 +173,7 @@ void DepthUnit::report(nlohmann::json& st) const {
     st["ztest.header_reads"] = header_reads_;
     st["ztest.header_writes"] = header_writes_;
     st["ztest.interlock_stalls"] = interlock_stalls_;
+    st["ztest.feedback_sent"] = feedback_sent_;
 }
 
 }  // namespace stochz

@@ -66,6 +66,9 @@ private:
     std::vector<uint32_t> words_;
     tlm::tlm_generic_payload gp_;
     std::vector<TileTiming>* timing_log_ = nullptr;
+    bool feedback_ = false;
+    sc_time feedback_latency_;
+    uint64_t feedback_sent_ = 0;
     int trace_ = -1;
     uint64_t tiles_ = 0, tested_ = 0, passed_ = 0, written_ = 0;
     uint64_t lines_read_ = 0, lines_written_ = 0, lines_write_only_ = 0, tiles_cleared_ = 0;

@@ -20,6 +20,9 @@ HizUnit::HizUnit(sc_module_name name, const Config& cfg, const MemoryMap& map)
       latency_(cycles(cfg.hiz.latency_cycles, cfg.timing.clock_mhz)),
       pipe_(cfg.raster.fifo_depth, cfg.hiz.latency_cycles + 1, cycles(1, cfg.timing.clock_mhz)) {
     culls_per_tile_.assign(map.tile_count, 0);
+    feedback_ = cfg.hiz.algorithm == "instant_feedback" || cfg.hiz.algorithm == "feedback";
+    instant_ = cfg.hiz.algorithm == "instant_feedback" || !timed_;
+    if (feedback_) last_raise_.assign(map.tile_count, 0);
     if (zmask_) {
         sub_cov_.resize(samples_per_tile_ / uint32_t(zn_));
         sub_entry_.resize(samples_per_tile_ / uint32_t(zn_));
@@ -41,6 +44,7 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
     const sc_time started = at;
     ++tested_;
     CoarseDecision dec = CoarseDecision::Ambiguous;
+    if (feedback_ && !instant_) drain_feedback(at);
     if (zmask_) {
         dec = zmask_tile(t, at);
     } else if (enabled_) {
@@ -55,6 +59,12 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
         const TileCoverage& c = *t.cov;
         dec = coarse_test(s.state.compare, e, c.zmin_key, c.zmax_key);
         if (dec != CoarseDecision::Cull) {
+            if (feedback_ && s.state.depth_write) {
+                CompareFunc f = s.state.compare;
+                if (f == CompareFunc::Greater || f == CompareFunc::GreaterEqual || f == CompareFunc::Always ||
+                    f == CompareFunc::NotEqual)
+                    last_raise_[t.tile_index] = t.triangle_id + 1;
+            }
             CoarseEntry u = e;
             forward_update(s.state.compare, s.state.depth_write, u, c.zmin_key, c.zmax_key, c.full);
             if (u.zmin_key != e.zmin_key || u.zmax_key != e.zmax_key) {
@@ -134,9 +144,43 @@ CoarseDecision HizUnit::zmask_tile(const TileTxn& t, sc_time& at) {
     return all_pass ? CoarseDecision::Pass : CoarseDecision::Ambiguous;
 }
 
-void HizUnit::on_feedback(FeedbackTxn&, sc_time&) {
-    // FORWARD and none take no feedback; counted so a mis-wired sender shows up.
-    ++feedback_;
+void HizUnit::on_feedback(FeedbackTxn& f, sc_time& delay) {
+    ++feedback_msgs_;
+    if (!feedback_) return;  // FORWARD, ZMASK and none take no feedback
+    if (instant_) {
+        sc_time at = timed_ ? sc_time_stamp() + delay : SC_ZERO_TIME;
+        apply_feedback(f.msg, at);
+    } else {
+        pending_.emplace(sc_time_stamp() + delay, f.msg);
+    }
+}
+
+void HizUnit::drain_feedback(sc_time& at) {
+    while (!pending_.empty() && pending_.begin()->first <= at) {
+        FeedbackMessage m = pending_.begin()->second;
+        pending_.erase(pending_.begin());
+        apply_feedback(m, at);
+    }
+}
+
+void HizUnit::apply_feedback(const FeedbackMessage& m, sc_time& at) {
+    if (m.triangle_id + 1 < last_raise_[m.tile_index]) { ++feedback_stale_; return; }
+    // Since that triangle, writes only lowered depths: the tile's true zmax is
+    // at most the message's. zmin is left alone (it only ever moves down).
+    uint64_t a = map_.hiz_addr(m.tile_index), line = a - a % kLineBytes;
+    uint8_t buf[kLineBytes];
+    sc_time t = line_access(tlm::TLM_READ_COMMAND, line, buf, at);
+    CoarseEntry e;
+    std::memcpy(&e.zmin_key, buf + (a - line), 4);
+    std::memcpy(&e.zmax_key, buf + (a - line) + 4, 4);
+    ++feedback_applied_;
+    if (m.zmax_key < e.zmax_key) {
+        ++feedback_tightened_;
+        e.zmax_key = std::max(m.zmax_key, e.zmin_key);
+        std::memcpy(buf + (a - line) + 4, &e.zmax_key, 4);
+        line_access(tlm::TLM_WRITE_COMMAND, line, buf, t);
+    }
+    if (timed_ && !instant_) at = max_t(at, t);  // the port was busy with it
 }
 
 void HizUnit::report(nlohmann::json& st) const {
@@ -146,7 +190,11 @@ void HizUnit::report(nlohmann::json& st) const {
     st["hiz.tiles_ambiguous"] = ambiguous_;
     st["hiz.culled_16"] = culled_16_;
     st["hiz.coarse_updates"] = updates_;
-    st["hiz.feedback_messages"] = feedback_;
+    st["hiz.feedback_messages"] = feedback_msgs_;
+    st["hiz.feedback_applied"] = feedback_applied_;
+    st["hiz.feedback_tightened"] = feedback_tightened_;
+    st["hiz.feedback_stale"] = feedback_stale_;
+    st["hiz.feedback_pending_at_end"] = uint64_t(pending_.size());
 }
 
 }  // namespace stochz

@@ -5,10 +5,14 @@
 //   zmask    Paper IV's layered entries with a selection mask, per ZMASK tile
 //            of hiz.zmask_samples samples (rtl_models/hiz_zmask.h)
 // Culled tiles stop here; the rest go to the depth unit with the decision.
-// `feedback_in` is the depth unit's channel back to HiZ (zmax feedback of the
-// later algorithms); FORWARD by definition ignores it.
+//   instant_feedback / feedback   FORWARD plus the depth unit's exact zmax of
+//            each tile it wrote, applied at once or after the time it takes
+//            to arrive (hiz.feedback_latency_ns on top of the pipeline's own)
+// `feedback_in` is the depth unit's channel back to HiZ; FORWARD and ZMASK
+// ignore it.
 #pragma once
 #include <deque>
+#include <map>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -51,6 +55,17 @@ private:
     sc_time line_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at);
 
     CoarseDecision zmask_tile(const TileTxn& t, sc_time& at);
+    void apply_feedback(const FeedbackMessage& m, sc_time& at);
+    void drain_feedback(sc_time& at);
+
+    // Feedback algorithms: messages wait in arrival order until a tile test
+    // at or after their arrival time; a message is dropped when the tile saw
+    // a write that may raise depths (greater-than, always, not-equal) after
+    // the triangle it describes.
+    bool feedback_ = false, instant_ = false;
+    std::multimap<sc_time, FeedbackMessage> pending_;
+    std::vector<uint32_t> last_raise_;  // per tile: 1 + id of the last triangle that may raise depths
+    uint64_t feedback_applied_ = 0, feedback_tightened_ = 0, feedback_stale_ = 0;
 
     bool enabled_, zmask_;
     int zn_, zl_;
@@ -67,7 +82,7 @@ private:
     std::vector<CoarseDecisionRecord>* log_ = nullptr;
     std::vector<uint32_t> culls_per_tile_;
     int trace_ = -1;
-    uint64_t tested_ = 0, culled_ = 0, passed_ = 0, ambiguous_ = 0, updates_ = 0, feedback_ = 0;
+    uint64_t tested_ = 0, culled_ = 0, passed_ = 0, ambiguous_ = 0, updates_ = 0, feedback_msgs_ = 0;
     double culled_16_ = 0;
 };
 

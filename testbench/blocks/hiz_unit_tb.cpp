@@ -202,7 +202,7 @@ TEST(HizUnitTb, ForwardDecisionsAndCoarseUpdates) {
             if (k % 50 == 25) {
                 // Exact bounds that would tighten the entry: FORWARD ignores feedback.
                 FeedbackTxn f;
-                f.msg = {s.txn[size_t(k)].tile_index, 0x10, 0x20};
+                f.msg = {s.txn[size_t(k)].tile_index, 0x10, 0x20, 0};
                 sc_time fd = t - sc_time_stamp();
                 lane->feedback.send(f, fd);
             }

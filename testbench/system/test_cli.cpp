@@ -88,6 +88,8 @@ TEST(Cli, HashIsInvariantUnderArchitectureOptions) {
         "--preset paper3_4spp_16x16x1",
         "--set hiz.algorithm=zmask",
         "--preset paper4_zmask",
+        "--set hiz.algorithm=instant_feedback",
+        "--set hiz.algorithm=feedback --set hiz.feedback_latency_ns=3000",
         "--set hiz.algorithm=zmask --set hiz.zmask_layers=4 --set hiz.zmask_samples=16",
         "--set raster.tile_samples=1 --set raster.tile_height=4",
         "--set raster.tile_samples=2 --set raster.tile_split=lens",
@@ -200,6 +202,7 @@ TEST(CliBadInput, MalformedSceneJson) {
 TEST(CliBadInput, BadConfigValues) {
     expect_bad("run --set hiz.algorithm=bogus", "hiz.algorithm");
     expect_bad("run --set hiz.algorithm=packed_zmask", "not implemented");  // a real value not built yet
+    expect_bad("run --set hiz.algorithm=feedback --set hiz.feedback_latency_ns=-5", "hiz.feedback_latency_ns");
     expect_bad("run --set hiz.algorithm=zmask --set hiz.zmask_samples=48", "hiz.zmask_samples");
     expect_bad("run --set hiz.algorithm=zmask --set hiz.zmask_layers=5", "hiz.zmask_layers");
     expect_bad("run --set codec.name=aham11", "codec.name");
@@ -367,4 +370,23 @@ TEST(Cli, ZmaskCullsMoreThanForward) {
     EXPECT_GT(zm.stats["hiz"]["culled_16"].get<double>(), fwd.stats["hiz"]["culled_16"].get<double>());
     EXPECT_LT(zm.stats["ztest"]["samples_tested"].get<uint64_t>(), fwd.stats["ztest"]["samples_tested"].get<uint64_t>());
     EXPECT_EQ(zm.stats["depth_buffer"]["hash"], fwd.stats["depth_buffer"]["hash"]);
+}
+
+TEST(Cli, FeedbackCullsMoreAndLessWithDelay) {
+    auto run = [](const std::string& sets) {
+        CliRun r = run_default(sets, "large_terrain.json");
+        EXPECT_EQ(r.rc, 0) << r.err;
+        return r.stats;
+    };
+    auto fwd = run("");
+    auto inst = run("--set hiz.algorithm=instant_feedback");
+    auto late = run("--set hiz.algorithm=feedback --set hiz.feedback_latency_ns=1000000");
+    double f = fwd["hiz"]["culled_16"], i = inst["hiz"]["culled_16"], l = late["hiz"]["culled_16"];
+    EXPECT_GT(i, 2 * f);  // measured 9x on this scene
+    EXPECT_LT(l, i);      // a millisecond of delay loses culling (Paper IV Fig. 7's trend)
+    EXPECT_GE(l, f);
+    EXPECT_LT(inst["memory"]["bytes"]["total"].get<uint64_t>(), fwd["memory"]["bytes"]["total"].get<uint64_t>());
+    EXPECT_GT(late["hiz"]["feedback_pending_at_end"].get<uint64_t>(), 0u);
+    EXPECT_EQ(inst["depth_buffer"]["hash"], fwd["depth_buffer"]["hash"]);
+    EXPECT_EQ(late["depth_buffer"]["hash"], fwd["depth_buffer"]["hash"]);
 }

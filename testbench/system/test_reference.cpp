@@ -147,6 +147,13 @@ TEST(SystemReference, large_terrain_zmask) { run_case({"large_terrain", DepthFor
 TEST(SystemReference, engine_zmask_4_layers_64) { run_case({"engine", DepthFormat::Float32}, {"hiz.algorithm=zmask", "hiz.zmask_layers=4", "hiz.zmask_samples=64"}); }
 TEST(SystemReference, chess_motion_zmask) { run_case({"chess_motion", DepthFormat::Unorm24}, {"hiz.algorithm=zmask", "scene.width=480", "scene.height=270"}); }
 
+// Feedback HiZ: exact zmax from the depth unit, instantly or after a delay.
+TEST(SystemReference, default_instant_feedback) { run_case({"default", DepthFormat::Unorm24}, {"hiz.algorithm=instant_feedback"}); }
+TEST(SystemReference, render_states_feedback) { run_case({"render_states", DepthFormat::Unorm24}, {"hiz.algorithm=feedback", "hiz.feedback_latency_ns=20"}); }
+TEST(SystemReference, render_states_instant_feedback_functional) { run_case({"render_states", DepthFormat::Float32}, {"hiz.algorithm=instant_feedback", "timing.mode=functional"}); }
+TEST(SystemReference, large_terrain_feedback) { run_case({"large_terrain", DepthFormat::Float32Complementary}, {"hiz.algorithm=feedback"}); }
+TEST(SystemReference, chess_motion_feedback_long_delay) { run_case({"chess_motion", DepthFormat::Unorm24}, {"hiz.algorithm=feedback", "hiz.feedback_latency_ns=5000", "scene.width=480", "scene.height=270"}); }
+
 // Architecture variations still match the reference (and so each other).
 TEST(SystemReference, default_spp1_tiles4x4) { run_case({"default", DepthFormat::Unorm24}, {"scene.spp=1", "raster.tile_width=4", "raster.tile_height=4"}); }
 TEST(SystemReference, default_spp16_tiles4x4_functional) { run_case({"default", DepthFormat::Float32}, {"scene.spp=16", "raster.tile_width=4", "raster.tile_height=4", "timing.mode=functional"}); }
