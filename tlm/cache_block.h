@@ -43,6 +43,8 @@ public:
     uint64_t writebacks() const { return writebacks_; }
     void report(nlohmann::json& stats, const std::string& prefix) const;
     const CacheModel& model() const { return model_; }
+    // Debug access (no time, no replacement change): the cached copy or memory.
+    unsigned int debug_access(tlm::tlm_generic_payload& gp) { return transport_dbg(gp); }
 
 private:
     void b_transport(tlm::tlm_generic_payload& gp, sc_time& delay);

@@ -185,7 +185,7 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.hiz.algorithm = r.s("hiz.algorithm",
                           {"none", "oracle", "forward", "instant_feedback", "feedback", "zmask",
                            "packed_zmask", "tzslice"},
-                          {"none", "forward", "instant_feedback", "feedback", "zmask"});
+                          {"none", "oracle", "forward", "instant_feedback", "feedback", "zmask"});
     c.hiz.latency_cycles = uint32_t(r.u("hiz.latency_cycles", 0, 1000));
     c.hiz.zmask_layers = uint32_t(r.u("hiz.zmask_layers", 2, 4));
     c.hiz.feedback_latency_ns = r.f("hiz.feedback_latency_ns", 0.0, 1e9);

@@ -21,6 +21,7 @@ HizUnit::HizUnit(sc_module_name name, const Config& cfg, const MemoryMap& map)
       pipe_(cfg.raster.fifo_depth, cfg.hiz.latency_cycles + 1, cycles(1, cfg.timing.clock_mhz)) {
     culls_per_tile_.assign(map.tile_count, 0);
     feedback_ = cfg.hiz.algorithm == "instant_feedback" || cfg.hiz.algorithm == "feedback";
+    oracle_ = cfg.hiz.algorithm == "oracle";
     instant_ = cfg.hiz.algorithm == "instant_feedback" || !timed_;
     if (feedback_) last_raise_.assign(map.tile_count, 0);
     if (zmask_) {
@@ -45,7 +46,9 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
     ++tested_;
     CoarseDecision dec = CoarseDecision::Ambiguous;
     if (feedback_ && !instant_) drain_feedback(at);
-    if (zmask_) {
+    if (oracle_) {
+        dec = oracle_tile(t);
+    } else if (zmask_) {
         dec = zmask_tile(t, at);
     } else if (enabled_) {
         uint64_t a = map_.hiz_addr(t.tile_index);
@@ -142,6 +145,32 @@ CoarseDecision HizUnit::zmask_tile(const TileTxn& t, sc_time& at) {
         line_access(tlm::TLM_WRITE_COMMAND, line, buf, at);
     }
     return all_pass ? CoarseDecision::Pass : CoarseDecision::Ambiguous;
+}
+
+CoarseDecision HizUnit::oracle_tile(const TileTxn& t) {
+    if (!oracle_read_) SC_REPORT_FATAL(name(), "ORACLE needs a view of the depth buffer (set_oracle)");
+    const TriangleSetup& s = *t.setup;
+    const TileCoverage& c = *t.cov;
+    const TileGeometry& g = *oracle_geo_;
+    const int n = g.n(), spt = g.samples_per_tile();
+    std::vector<uint32_t> words(static_cast<size_t>(spt));
+    for (int l = 0; l < spt * 4 / int(kLineBytes); ++l)
+        oracle_read_(map_.tile_addr(t.tile_index) + uint64_t(l) * kLineBytes,
+                     reinterpret_cast<uint8_t*>(&words[size_t(l) * kLineBytes / 4]));
+    // A cleared tile holds the clear value whatever its memory says.
+    bool all_fail = true, all_pass = true;
+    const uint32_t clearw = clear_word(format_);
+    const bool cleared = tile_cleared_ && tile_cleared_(t.tile_index);
+    for (int i = 0; i < spt; ++i) {
+        if (!c.mask.test(i)) continue;
+        int pix = i / n, px = c.tile_x * g.tile_w + pix % g.tile_w, py = c.tile_y * g.tile_h + pix / g.tile_w;
+        uint32_t w = triangle_sample_word(s, *oracle_pattern_, format_, px, py, g.member(c.group, i % n));
+        uint32_t old = cleared ? clearw : words[size_t(i)];
+        bool pass = depth_compare(s.state.compare, depth_key(format_, w), depth_key(format_, old));
+        all_fail = all_fail && !pass;
+        all_pass = all_pass && pass;
+    }
+    return all_fail ? CoarseDecision::Cull : all_pass ? CoarseDecision::Pass : CoarseDecision::Ambiguous;
 }
 
 void HizUnit::on_feedback(FeedbackTxn& f, sc_time& delay) {

@@ -2,6 +2,7 @@
 // and written through the HiZ cache on the memory bus (Paper IV).
 //   none     every tile is ambiguous; no coarse buffer traffic
 //   forward  zmin/zmax test and forward update (rtl_models/hiz_core.h)
+//   oracle   the exact per-sample test against the current depth buffer (upper bound)
 //   zmask    Paper IV's layered entries with a selection mask, per ZMASK tile
 //            of hiz.zmask_samples samples (rtl_models/hiz_zmask.h)
 // Culled tiles stop here; the rest go to the depth unit with the decision.
@@ -12,6 +13,7 @@
 // ignore it.
 #pragma once
 #include <deque>
+#include <functional>
 #include <map>
 #include <vector>
 
@@ -43,6 +45,18 @@ public:
 
     HizUnit(sc_core::sc_module_name name, const Config& cfg, const MemoryMap& map);
 
+    // ORACLE (the upper bound no hardware reaches): the exact per-sample test
+    // against the depth buffer as it is, read line by line with `read_line`
+    // (debug access through the depth cache: no traffic, no time).
+    using LineReader = std::function<void(uint64_t addr, uint8_t* line)>;
+    void set_oracle(const SamplePattern* pattern, const TileGeometry* geo, LineReader read_line,
+                    std::function<bool(uint32_t tile)> tile_cleared) {
+        oracle_pattern_ = pattern;
+        oracle_geo_ = geo;
+        oracle_read_ = std::move(read_line);
+        tile_cleared_ = std::move(tile_cleared);
+    }
+
     // Record every coarse decision (for the conservativeness checker).
     void record_decisions(std::vector<CoarseDecisionRecord>* log) { log_ = log; }
     void report(nlohmann::json& stats) const;
@@ -55,6 +69,12 @@ private:
     sc_time line_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at);
 
     CoarseDecision zmask_tile(const TileTxn& t, sc_time& at);
+    CoarseDecision oracle_tile(const TileTxn& t);
+    bool oracle_ = false;
+    const SamplePattern* oracle_pattern_ = nullptr;
+    const TileGeometry* oracle_geo_ = nullptr;
+    LineReader oracle_read_;
+    std::function<bool(uint32_t)> tile_cleared_;
     void apply_feedback(const FeedbackMessage& m, sc_time& at);
     void drain_feedback(sc_time& at);
 

@@ -126,6 +126,17 @@ struct Top : sc_module {
         tile_table_cache.to_memory.bind(bus.clients);
         bus.to_memory.bind(memory.target);
         fast_clear(cfg);
+        // ORACLE's view of the depth buffer and tile table as they are now (debug access).
+        hiz.set_oracle(&pattern, &geo,
+                       [this](uint64_t addr, uint8_t* line) { debug_read(depth_cache, addr, line); },
+                       [this](uint32_t tile) {
+                           uint8_t line[64];
+                           uint64_t a = map.header_addr(tile), l = a - a % 64;
+                           debug_read(tile_table_cache, l, line);
+                           uint32_t w;
+                           std::memcpy(&w, line + (a - l), 4);
+                           return TileHeader::unpack(w).clear;
+                       });
         frontend.on_frame_end = [this](const sc_time& at) {
             sc_time t = max_t(at, max_t(depth_unit.last_retire(), max_t(hiz.last_retire(), raster.last_retire())));
             sc_time end = depth_cache.flush(t);
@@ -133,6 +144,16 @@ struct Top : sc_module {
             end = max_t(end, tile_table_cache.flush(t));
             return end;
         };
+    }
+
+    static void debug_read(CacheBlock& cache, uint64_t addr, uint8_t* line) {
+        tlm::tlm_generic_payload gp;
+        gp.set_command(tlm::TLM_READ_COMMAND);
+        gp.set_address(addr);
+        gp.set_data_ptr(line);
+        gp.set_data_length(64);
+        gp.set_streaming_width(64);
+        cache.debug_access(gp);
     }
 
     // The clear before the frame: every tile-table header gets its clear bit

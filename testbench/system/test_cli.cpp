@@ -89,6 +89,7 @@ TEST(Cli, HashIsInvariantUnderArchitectureOptions) {
         "--set hiz.algorithm=zmask",
         "--preset paper4_zmask",
         "--set hiz.algorithm=instant_feedback",
+        "--set hiz.algorithm=oracle",
         "--set hiz.algorithm=feedback --set hiz.feedback_latency_ns=3000",
         "--set hiz.algorithm=zmask --set hiz.zmask_layers=4 --set hiz.zmask_samples=16",
         "--set raster.tile_samples=1 --set raster.tile_height=4",
@@ -389,4 +390,12 @@ TEST(Cli, FeedbackCullsMoreAndLessWithDelay) {
     EXPECT_GT(late["hiz"]["feedback_pending_at_end"].get<uint64_t>(), 0u);
     EXPECT_EQ(inst["depth_buffer"]["hash"], fwd["depth_buffer"]["hash"]);
     EXPECT_EQ(late["depth_buffer"]["hash"], fwd["depth_buffer"]["hash"]);
+    // ORACLE is the upper bound of every algorithm.
+    auto oracle = run("--set hiz.algorithm=oracle");
+    auto zmask = run("--set hiz.algorithm=zmask");
+    double o = oracle["hiz"]["culled_16"];
+    EXPECT_GE(o, i);
+    EXPECT_GE(o, zmask["hiz"]["culled_16"].get<double>());
+    EXPECT_GE(o, f);
+    EXPECT_EQ(oracle["depth_buffer"]["hash"], fwd["depth_buffer"]["hash"]);
 }

@@ -56,6 +56,7 @@ void run_case(const Case& c, std::vector<std::string> sets = {}) {
     for (auto& d : r.decisions) dec[{d.triangle_id, d.tile_index}] = d.decision;
     const int tw = int(cfg.raster.tile_width), th = int(cfg.raster.tile_height);
     uint64_t bad_cull = 0, bad_pass = 0, checked = 0, culled_samples = 0;
+    std::map<std::pair<uint32_t, uint32_t>, bool> sample_pass;  // (triangle, tile) -> some covered sample passes
     const TileGeometry& geo = r.tile_geometry;
     auto visit = [&](size_t ti, int px, int py, int s, bool pass, const std::vector<uint32_t>&) {
         uint32_t tile = uint32_t(geo.tile_index(px / tw, py / th, geo.group_of(s)));
@@ -67,6 +68,8 @@ void run_case(const Case& c, std::vector<std::string> sets = {}) {
             if (pass) ++bad_cull;
         }
         if (it->second == CoarseDecision::Pass && !pass) ++bad_pass;
+        bool& p = sample_pass[{uint32_t(ti), tile}];
+        p = p || pass;
     };
     DepthGlobals globals = frame_depth_globals(scene, cfg);
     stochz_ref::RefResult ref = stochz_ref::reference_depth(r.triangles, r.width, r.height, r.spp, cfg.scene.seed,
@@ -79,6 +82,16 @@ void run_case(const Case& c, std::vector<std::string> sets = {}) {
     EXPECT_EQ(mismatches, 0u) << "first at sample " << first << " (pixel " << first / r.spp % r.width << ","
                               << first / r.spp / r.width << ")";
     EXPECT_EQ(bad_cull, 0u) << "tiles culled although a covered sample passes";
+    if (cfg.hiz.algorithm == "oracle") {
+        // Exact: a tile no covered sample passes must have been culled.
+        std::map<std::pair<uint32_t, uint32_t>, bool> any_pass;
+        for (auto& kv : dec) any_pass[kv.first] = false;
+        for (auto& kv : sample_pass) any_pass[kv.first] = any_pass[kv.first] || kv.second;
+        for (auto& kv : any_pass)
+            if (!kv.second) {
+                EXPECT_EQ(dec[kv.first], CoarseDecision::Cull) << "tile " << kv.first.second;
+            }
+    }
     EXPECT_EQ(bad_pass, 0u) << "tiles passed although a covered sample fails";
     EXPECT_GT(ref.samples_written, 0u);
     // ClearCoatTest is a row of spheres with little occlusion: FORWARD culls nothing there.
@@ -89,8 +102,8 @@ void run_case(const Case& c, std::vector<std::string> sets = {}) {
     if (!scene.has_motion() && !scene.has_defocus()) {
         EXPECT_LE(ref.max_err_lsb, err_bound(c.format));
     }
-    // Final coarse buffer bounds the final depth of every tile.
-    if (cfg.hiz.algorithm != "none")
+    // Final coarse buffer bounds the final depth of every tile (ORACLE keeps none).
+    if (cfg.hiz.algorithm != "none" && cfg.hiz.algorithm != "oracle")
         for (int py = 0; py < r.height; ++py)
             for (int px = 0; px < r.width; ++px)
                 for (int s = 0; s < r.spp; ++s) {
@@ -146,6 +159,11 @@ TEST(SystemReference, render_states_zmask_3_layers) { run_case({"render_states",
 TEST(SystemReference, large_terrain_zmask) { run_case({"large_terrain", DepthFormat::Unorm24}, {"hiz.algorithm=zmask"}); }
 TEST(SystemReference, engine_zmask_4_layers_64) { run_case({"engine", DepthFormat::Float32}, {"hiz.algorithm=zmask", "hiz.zmask_layers=4", "hiz.zmask_samples=64"}); }
 TEST(SystemReference, chess_motion_zmask) { run_case({"chess_motion", DepthFormat::Unorm24}, {"hiz.algorithm=zmask", "scene.width=480", "scene.height=270"}); }
+
+// ORACLE: the exact per-sample coarse test (decisions must be exact, not just conservative).
+TEST(SystemReference, default_oracle) { run_case({"default", DepthFormat::Unorm24}, {"hiz.algorithm=oracle"}); }
+TEST(SystemReference, render_states_oracle) { run_case({"render_states", DepthFormat::Float32}, {"hiz.algorithm=oracle"}); }
+TEST(SystemReference, chess_motion_defocus_oracle) { run_case({"chess_motion_defocus", DepthFormat::Unorm24}, {"hiz.algorithm=oracle", "scene.width=320", "scene.height=180"}); }
 
 // Feedback HiZ: exact zmax from the depth unit, instantly or after a delay.
 TEST(SystemReference, default_instant_feedback) { run_case({"default", DepthFormat::Unorm24}, {"hiz.algorithm=instant_feedback"}); }
