@@ -20,6 +20,8 @@
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <nlohmann/json.hpp>
+
+#include "rtl_models/json_util.h"
 #include <tiny_gltf.h>
 
 #include "animation.h"
@@ -170,19 +172,6 @@ public:
         return (it != root_.end() && it->is_array()) ? it->size() : 0;
     }
 
-    static const char* type_name(const json& j) {
-        switch (j.type()) {
-            case json::value_t::null: return "null";
-            case json::value_t::object: return "an object";
-            case json::value_t::array: return "an array";
-            case json::value_t::string: return "a string";
-            case json::value_t::boolean: return "a boolean";
-            case json::value_t::number_integer:
-            case json::value_t::number_unsigned: return "an integer";
-            case json::value_t::number_float: return "a number";
-            default: return "an unsupported JSON value";
-        }
-    }
 
     const json* get(const json& o, const std::string& p, const char* k, bool required) const {
         auto it = o.find(k);
@@ -194,13 +183,13 @@ public:
     }
 
     void expect_object(const json& j, const std::string& p) const {
-        if (!j.is_object()) fail(p, std::string("must be an object, got ") + type_name(j));
+        if (!j.is_object()) fail(p, std::string("must be an object, got ") + json_type_name(j));
     }
 
     // Non-negative integer <= INT32_MAX (tinygltf stores many of these as int).
     uint64_t uint_value(const json& j, const std::string& p, uint64_t lo = 0,
                         uint64_t hi = uint64_t(std::numeric_limits<int32_t>::max())) const {
-        if (!j.is_number_integer()) fail(p, std::string("must be an integer, got ") + type_name(j));
+        if (!j.is_number_integer()) fail(p, std::string("must be an integer, got ") + json_type_name(j));
         if (!j.is_number_unsigned() && j.get<int64_t>() < 0)
             fail(p, "must be >= " + std::to_string(lo) + ", got " + std::to_string(j.get<int64_t>()));
         const uint64_t v = j.get<uint64_t>();
@@ -219,7 +208,7 @@ public:
     }
 
     void id_value(const json& j, const std::string& p, const char* arr) const {
-        if (!j.is_number_integer()) fail(p, std::string("must be an integer index, got ") + type_name(j));
+        if (!j.is_number_integer()) fail(p, std::string("must be an integer index, got ") + json_type_name(j));
         if (!j.is_number_unsigned() && j.get<int64_t>() < 0)
             fail(p, "index " + std::to_string(j.get<int64_t>()) + " is negative");
         const uint64_t v = j.get<uint64_t>();
@@ -237,7 +226,7 @@ public:
         const json* j = get(o, p, k, required);
         if (!j) return;
         const std::string q = at(p, k);
-        if (!j->is_array()) fail(q, std::string("must be an array, got ") + type_name(*j));
+        if (!j->is_array()) fail(q, std::string("must be an array, got ") + json_type_name(*j));
         if (nonempty && j->empty()) fail(q, "must not be empty");
         std::set<uint64_t> seen;
         for (size_t i = 0; i < j->size(); ++i) {
@@ -250,7 +239,7 @@ public:
     // Finite number; range (lo, hi) with exclusive/inclusive bounds.
     double num_value(const json& j, const std::string& p, double lo = -HUGE_VAL, bool lo_excl = false,
                      double hi = HUGE_VAL, bool hi_excl = false) const {
-        if (!j.is_number()) fail(p, std::string("must be a number, got ") + type_name(j));
+        if (!j.is_number()) fail(p, std::string("must be a number, got ") + json_type_name(j));
         const double v = j.get<double>();
         if (!std::isfinite(v)) fail(p, "must be finite");
         if ((lo_excl ? v <= lo : v < lo) || (hi_excl ? v >= hi : v > hi)) {
@@ -275,7 +264,7 @@ public:
         const json* j = get(o, p, k, required);
         if (!j) return;
         const std::string q = at(p, k);
-        if (!j->is_array()) fail(q, std::string("must be an array, got ") + type_name(*j));
+        if (!j->is_array()) fail(q, std::string("must be an array, got ") + json_type_name(*j));
         if (j->size() < nmin || j->size() > nmax) {
             fail(q, nmin == nmax ? "must have " + std::to_string(nmin) + " elements, got " + std::to_string(j->size())
                                  : "must have " + std::to_string(nmin) + ".." + std::to_string(nmax) +
@@ -286,7 +275,7 @@ public:
 
     const json* str_field(const json& o, const std::string& p, const char* k, bool required) const {
         const json* j = get(o, p, k, required);
-        if (j && !j->is_string()) fail(at(p, k), std::string("must be a string, got ") + type_name(*j));
+        if (j && !j->is_string()) fail(at(p, k), std::string("must be a string, got ") + json_type_name(*j));
         return j;
     }
 
@@ -294,14 +283,14 @@ public:
         const json* j = get(o, p, k, false);
         if (!j) return;
         const std::string q = at(p, k);
-        if (!j->is_array()) fail(q, std::string("must be an array, got ") + type_name(*j));
+        if (!j->is_array()) fail(q, std::string("must be an array, got ") + json_type_name(*j));
         for (size_t i = 0; i < j->size(); ++i)
-            if (!(*j)[i].is_string()) fail(idx(q, i), std::string("must be a string, got ") + type_name((*j)[i]));
+            if (!(*j)[i].is_string()) fail(idx(q, i), std::string("must be a string, got ") + json_type_name((*j)[i]));
     }
 
     void bool_field(const json& o, const std::string& p, const char* k) const {
         const json* j = get(o, p, k, false);
-        if (j && !j->is_boolean()) fail(at(p, k), std::string("must be a boolean, got ") + type_name(*j));
+        if (j && !j->is_boolean()) fail(at(p, k), std::string("must be a boolean, got ") + json_type_name(*j));
     }
 
     void enum_int(const json& o, const std::string& p, const char* k, std::initializer_list<int> allowed,
@@ -309,7 +298,7 @@ public:
         const json* j = get(o, p, k, required);
         if (!j) return;
         const std::string q = at(p, k);
-        if (!j->is_number_integer()) fail(q, std::string("must be an integer, got ") + type_name(*j));
+        if (!j->is_number_integer()) fail(q, std::string("must be an integer, got ") + json_type_name(*j));
         const int64_t v = j->is_number_unsigned() && j->get<uint64_t>() > uint64_t(INT64_MAX)
                               ? INT64_MAX
                               : j->get<int64_t>();
@@ -337,7 +326,7 @@ public:
             const std::string q = at(p, "extensions");
             expect_object(*e, q);
             for (auto it = e->begin(); it != e->end(); ++it)
-                if (!it->is_object()) fail(q + "." + it.key(), std::string("must be an object, got ") + type_name(*it));
+                if (!it->is_object()) fail(q + "." + it.key(), std::string("must be an object, got ") + json_type_name(*it));
         }
     }
 
@@ -346,7 +335,7 @@ public:
         const json* j = get(o, p, k, required);
         if (!j) return;
         const std::string q = at(p, k);
-        if (!j->is_array()) fail(q, std::string("must be an array, got ") + type_name(*j));
+        if (!j->is_array()) fail(q, std::string("must be an array, got ") + json_type_name(*j));
         if (nonempty && j->empty()) fail(q, "must not be empty");
         for (size_t i = 0; i < j->size(); ++i) {
             const std::string e = idx(q, i);
@@ -418,7 +407,7 @@ public:
                 enum_int(pr, q, "mode", {0, 1, 2, 3, 4, 5, 6}, false);
                 if (const json* t = get(pr, q, "targets", false)) {
                     const std::string tq = at(q, "targets");
-                    if (!t->is_array()) fail(tq, std::string("must be an array, got ") + type_name(*t));
+                    if (!t->is_array()) fail(tq, std::string("must be an array, got ") + json_type_name(*t));
                     for (size_t i = 0; i < t->size(); ++i) {
                         expect_object((*t)[i], idx(tq, i));
                         for (auto it = (*t)[i].begin(); it != (*t)[i].end(); ++it)

@@ -150,6 +150,8 @@
 #include <glm/gtc/type_ptr.hpp>
 #include <nlohmann/json.hpp>
 
+#include "rtl_models/json_util.h"
+
 #include "errors.h"
 #include "gltf_loader.h"
 #include "procedural.h"
@@ -175,22 +177,9 @@ public:
 
     static std::string at(const std::string& p, const std::string& k) { return p.empty() ? k : p + "." + k; }
 
-    static const char* type_name(const json& j) {
-        switch (j.type()) {
-            case json::value_t::null: return "null";
-            case json::value_t::object: return "an object";
-            case json::value_t::array: return "an array";
-            case json::value_t::string: return "a string";
-            case json::value_t::boolean: return "a boolean";
-            case json::value_t::number_integer:
-            case json::value_t::number_unsigned: return "an integer";
-            case json::value_t::number_float: return "a number";
-            default: return "an unsupported JSON value";
-        }
-    }
 
     void object(const json& j, const std::string& p) const {
-        if (!j.is_object()) fail(p.empty() ? "<root>" : p, std::string("must be an object, got ") + type_name(j));
+        if (!j.is_object()) fail(p.empty() ? "<root>" : p, std::string("must be an object, got ") + json_type_name(j));
     }
 
     void keys(const json& o, const std::string& p, std::initializer_list<const char*> allowed) const {
@@ -208,7 +197,7 @@ public:
     }
 
     double number(const json& j, const std::string& p) const {
-        if (!j.is_number()) fail(p, std::string("must be a number, got ") + type_name(j));
+        if (!j.is_number()) fail(p, std::string("must be a number, got ") + json_type_name(j));
         const double v = j.get<double>();
         if (!std::isfinite(v)) fail(p, "must be finite");
         return v;
@@ -227,7 +216,7 @@ public:
     }
 
     int64_t integer(const json& j, const std::string& p, int64_t lo, int64_t hi) const {
-        if (!j.is_number_integer()) fail(p, std::string("must be an integer, got ") + type_name(j));
+        if (!j.is_number_integer()) fail(p, std::string("must be an integer, got ") + json_type_name(j));
         if (j.is_number_unsigned() && j.get<uint64_t>() > uint64_t(hi))
             fail(p, "value " + j.dump() + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
         const int64_t v = j.get<int64_t>();
@@ -244,17 +233,17 @@ public:
     bool boolean(const json& o, const std::string& p, const char* k, bool def) const {
         const json* j = find(o, k);
         if (!j) return def;
-        if (!j->is_boolean()) fail(at(p, k), std::string("must be a boolean, got ") + type_name(*j));
+        if (!j->is_boolean()) fail(at(p, k), std::string("must be a boolean, got ") + json_type_name(*j));
         return j->get<bool>();
     }
 
     std::string string(const json& j, const std::string& p) const {
-        if (!j.is_string()) fail(p, std::string("must be a string, got ") + type_name(j));
+        if (!j.is_string()) fail(p, std::string("must be a string, got ") + json_type_name(j));
         return j.get<std::string>();
     }
 
     std::vector<double> numbers(const json& j, const std::string& p, size_t n) const {
-        if (!j.is_array()) fail(p, std::string("must be an array of ") + std::to_string(n) + " numbers, got " + type_name(j));
+        if (!j.is_array()) fail(p, std::string("must be an array of ") + std::to_string(n) + " numbers, got " + json_type_name(j));
         if (j.size() != n)
             fail(p, "must have " + std::to_string(n) + " elements, got " + std::to_string(j.size()));
         std::vector<double> v(n);
@@ -278,7 +267,7 @@ public:
         } else if (j->is_array()) {
             v = numbers(*j, q, n);
         } else {
-            fail(q, "must be a number or an array of " + std::to_string(n) + " numbers, got " + type_name(*j));
+            fail(q, "must be a number or an array of " + std::to_string(n) + " numbers, got " + json_type_name(*j));
         }
         for (size_t i = 0; i < n; ++i)
             if (!(v[i] > 0.0)) fail(q, "must be > 0");
@@ -295,7 +284,7 @@ public:
             return {int(integer((*j)[0], q + "[0]", lo, hi)), int(integer((*j)[1], q + "[1]", lo, hi))};
         }
         if (!j->is_number_integer())
-            fail(q, std::string("must be an integer or an array of 2 integers, got ") + type_name(*j));
+            fail(q, std::string("must be an integer or an array of 2 integers, got ") + json_type_name(*j));
         const int v = int(integer(*j, q, lo, hi));
         return {v, v};
     }
@@ -347,7 +336,7 @@ glm::dmat4 read_transform(const Reader& r, const json& o, const std::string& p) 
         else if (s->is_array())
             sc = r.vec3(*s, q);
         else
-            r.fail(q, std::string("must be a number or an array of 3 numbers, got ") + Reader::type_name(*s));
+            r.fail(q, std::string("must be a number or an array of 3 numbers, got ") + json_type_name(*s));
         if (sc.x == 0.0 || sc.y == 0.0 || sc.z == 0.0) r.fail(q, "must be non-zero");
         S = glm::scale(glm::dmat4(1.0), sc);
     }
@@ -507,7 +496,7 @@ void procedural_object(const Reader& r, const json& o, const std::string& p, con
         const json* pr = r.find(o, "profile");
         const std::string q = Reader::at(p, "profile");
         if (!pr) r.fail(q, "required key missing");
-        if (!pr->is_array()) r.fail(q, std::string("must be an array of [r, y] pairs, got ") + Reader::type_name(*pr));
+        if (!pr->is_array()) r.fail(q, std::string("must be an array of [r, y] pairs, got ") + json_type_name(*pr));
         if (pr->size() > pg::kMaxLatheProfile)
             r.fail(q, "more than " + std::to_string(pg::kMaxLatheProfile) + " points");
         std::vector<glm::dvec2> prof;
@@ -584,7 +573,7 @@ void procedural_object(const Reader& r, const json& o, const std::string& p, con
                 sp.radius_min = v[0];
                 sp.radius_max = v[1];
             } else {
-                r.fail(q, std::string("must be a number or [min, max], got ") + Reader::type_name(*rad));
+                r.fail(q, std::string("must be a number or [min, max], got ") + json_type_name(*rad));
             }
             if (!(sp.radius_min > 0.0) || sp.radius_min > sp.radius_max) r.fail(q, "need 0 < min <= max");
         }
@@ -605,7 +594,7 @@ void procedural_object(const Reader& r, const json& o, const std::string& p, con
                 m.speed_min = v[0];
                 m.speed_max = v[1];
             } else {
-                r.fail(q, std::string("must be a number or [min, max], got ") + Reader::type_name(*spd));
+                r.fail(q, std::string("must be a number or [min, max], got ") + json_type_name(*spd));
             }
             if (!(m.speed_min >= 0.0) || m.speed_min > m.speed_max) r.fail(q, "need 0 <= min <= max");
             m.static_fraction = r.num(*mo, mp, "static_fraction", 0.0, 0.0, false, 1.0, false);
@@ -777,7 +766,7 @@ Scene load_scene_json_text(const std::string& text, const std::string& base_dir,
     // ---- objects -------------------------------------------------------------
     const json* objs = r.find(root, "objects");
     if (!objs) r.fail("objects", "required key missing");
-    if (!objs->is_array()) r.fail("objects", std::string("must be an array, got ") + Reader::type_name(*objs));
+    if (!objs->is_array()) r.fail("objects", std::string("must be an array, got ") + json_type_name(*objs));
     if (objs->size() > 100000) r.fail("objects", "more than 100000 objects");
     int first_gltf = -1;
     std::vector<GltfResult> gltf_results(objs->size());
@@ -820,7 +809,7 @@ Scene load_scene_json_text(const std::string& text, const std::string& base_dir,
                 } else if (an->is_number_integer())
                     go.animation = int(r.integer(*an, q, 0, std::numeric_limits<int32_t>::max()));
                 else
-                    r.fail(q, std::string("must be an index, a name or a boolean, got ") + Reader::type_name(*an));
+                    r.fail(q, std::string("must be an index, a name or a boolean, got ") + json_type_name(*an));
             }
             go.time_open = scene.shutter_open;
             go.time_close = scene.shutter_close;

@@ -6,6 +6,7 @@
 
 #include "rtl_models/codec.h"
 #include "rtl_models/errors.h"
+#include "rtl_models/json_util.h"
 
 namespace stochz {
 
@@ -59,15 +60,6 @@ json default_config_json() {
     };
 }
 
-static const char* type_word(const json& j) {
-    if (j.is_boolean()) return "a boolean";
-    if (j.is_number_integer() || j.is_number_unsigned()) return "an integer";
-    if (j.is_number()) return "a number";
-    if (j.is_string()) return "a string";
-    if (j.is_object()) return "an object";
-    if (j.is_array()) return "an array";
-    return "null";
-}
 
 static bool same_kind(const json& def, const json& v) {
     if (def.is_object()) return v.is_object();
@@ -86,14 +78,14 @@ static bool same_kind(const json& def, const json& v) {
 void merge_config(json& base, const json& patch, const std::string& file, const std::string& path) {
     if (!patch.is_object())
         throw input_error(file, path.empty() ? "<root>" : path,
-                          std::string("expected an object, got ") + type_word(patch));
+                          std::string("expected an object, got ") + json_type_name(patch));
     for (auto it = patch.begin(); it != patch.end(); ++it) {
         std::string p = path.empty() ? it.key() : path + "." + it.key();
         if (!base.contains(it.key())) throw input_error(file, p, "unknown configuration key");
         json& dst = base[it.key()];
         if (!same_kind(dst, it.value()))
-            throw input_error(file, p, std::string("expected ") + type_word(dst) + ", got " +
-                                           type_word(it.value()));
+            throw input_error(file, p, std::string("expected ") + json_type_name(dst) + ", got " +
+                                           json_type_name(it.value()));
         if (dst.is_object()) merge_config(dst, it.value(), file, p);
         else if ((dst.is_number_integer() || dst.is_number_unsigned()) && it.value().is_number_float())
             dst = int64_t(it.value().get<double>());
