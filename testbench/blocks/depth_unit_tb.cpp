@@ -23,6 +23,7 @@
 #include "tlm/cache_block.h"
 #include "tlm/depth_unit.h"
 #include "tlm/memory.h"
+#include "tlm/system.h"
 
 using namespace stochz;
 using namespace stochz::tb;
@@ -43,16 +44,7 @@ Config depth_cfg() {
 }
 
 TileGeometry depth_geo(const Config& c) {
-    TileGeometry g;
-    g.width = 16;
-    g.height = 16;
-    g.tile_w = int(c.raster.tile_width);
-    g.tile_h = int(c.raster.tile_height);
-    g.spp = int(c.scene.spp);
-    g.tile_samples = int(c.raster.tile_samples);
-    g.split = c.raster.tile_split == "lens" ? TileSplit::Lens : TileSplit::Time;
-    g.init_groups(SamplePattern(g.spp, c.scene.seed));
-    return g;  // 4 x 4 screen tiles (x sample groups)
+    return make_tile_geometry(c, 16, 16);  // 4 x 4 screen tiles (x sample groups)
 }
 
 struct DepthLane : sc_module {

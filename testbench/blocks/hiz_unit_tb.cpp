@@ -20,6 +20,7 @@
 #include "tlm/cache_block.h"
 #include "tlm/hiz_unit.h"
 #include "tlm/memory.h"
+#include "tlm/system.h"
 
 using namespace stochz;
 using namespace stochz::tb;
@@ -28,13 +29,7 @@ using namespace sc_core;
 namespace {
 
 TileGeometry hiz_geo(const Config& cfg) {
-    TileGeometry g;
-    g.width = 64;
-    g.height = 32;
-    g.tile_w = int(cfg.raster.tile_width);
-    g.tile_h = int(cfg.raster.tile_height);
-    g.spp = int(cfg.scene.spp);
-    return g;  // 8 x 4 tiles at the default 8x8
+    return make_tile_geometry(cfg, 64, 32);  // 8 x 4 tiles at the default 8x8
 }
 
 // Driver socket -> HizUnit -> sink; HiZ cache -> memory behind it.

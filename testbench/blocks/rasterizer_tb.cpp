@@ -28,6 +28,7 @@
 #include "rtl_models/scene.h"
 #include "testbench/blocks/tb_util.h"
 #include "tlm/rasterizer.h"
+#include "tlm/system.h"
 
 using namespace stochz;
 using namespace stochz::tb;
@@ -49,16 +50,7 @@ Config raster_cfg() {
 }
 
 TileGeometry raster_geo(const Config& c) {
-    TileGeometry g;
-    g.width = 37;  // partial tiles on the right and at the bottom
-    g.height = 23;
-    g.tile_w = int(c.raster.tile_width);
-    g.tile_h = int(c.raster.tile_height);
-    g.spp = int(c.scene.spp);
-    g.tile_samples = int(c.raster.tile_samples);
-    g.split = c.raster.tile_split == "lens" ? TileSplit::Lens : TileSplit::Time;
-    g.init_groups(SamplePattern(g.spp, c.scene.seed));
-    return g;
+    return make_tile_geometry(c, 37, 23);  // partial tiles on the right and at the bottom
 }
 
 struct RasterBench : sc_module {
