@@ -26,79 +26,28 @@
 
 #include "rtl_models/animation.h"
 #include "rtl_models/errors.h"
+#include "testbench/unit/loader_test_util.h"
 #include "rtl_models/gltf_loader.h"
 #include "rtl_models/procedural.h"
 #include "rtl_models/scene.h"
-
-#ifndef STOCHZ_SOURCE_DIR
-#error "STOCHZ_SOURCE_DIR must name the repository root"
-#endif
 
 using namespace stochz;
 using nlohmann::json;
 
 namespace {
 
-const std::string kSrc = STOCHZ_SOURCE_DIR;
-const std::string kScenes = kSrc + "/scenes/";
+using namespace loader_test;
+
 const std::string kAnimData = kSrc + "/testbench/data/anim/";
-const std::string kAssimp = "/usr/share/assimp/models/glTF2/";
 const double kPi = 3.14159265358979323846;
 
-bool exists(const std::string& p) {
-    struct stat st {};
-    return ::stat(p.c_str(), &st) == 0;
-}
 
-#define SKIP_IF_NO_ASSETS()                                                     \
-    do {                                                                        \
-        if (!exists(kAssimp)) GTEST_SKIP() << "assimp-testmodels not installed"; \
-    } while (0)
 
-void expect_input_error(const std::function<void()>& fn, const std::vector<std::string>& needles) {
-    try {
-        fn();
-        ADD_FAILURE() << "no InputError; expected one containing \"" << (needles.empty() ? "" : needles[0]) << "\"";
-    } catch (const InputError& e) {
-        const std::string m = e.what();
-        EXPECT_EQ(m.find('\n'), std::string::npos) << m;
-        for (const auto& n : needles) EXPECT_NE(m.find(n), std::string::npos) << "message: " << m << "\nmissing: " << n;
-    } catch (const std::exception& e) {
-        ADD_FAILURE() << "wrong exception type: " << e.what();
-    }
-}
-
-struct TempFiles {
-    std::set<std::string> paths;
-    ~TempFiles() {
-        for (const auto& p : paths) std::remove(p.c_str());
-    }
-} g_temp_files;
 
 std::string write_temp(const std::string& name, const std::string& text) {
-    const std::string p = ::testing::TempDir() + "stochz_anim_" + std::to_string(::getpid()) + "_" + name;
-    std::ofstream(p, std::ios::binary) << text;
-    g_temp_files.paths.insert(p);
-    return p;
+    return write_temp_file("stochz_anim", name, text);
 }
 
-std::string base64(const std::string& in) {
-    static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    std::string out;
-    size_t i = 0;
-    for (; i + 2 < in.size(); i += 3) {
-        const uint32_t v = uint32_t(uint8_t(in[i])) << 16 | uint32_t(uint8_t(in[i + 1])) << 8 | uint8_t(in[i + 2]);
-        out += {t[v >> 18], t[(v >> 12) & 63], t[(v >> 6) & 63], t[v & 63]};
-    }
-    if (i + 1 == in.size()) {
-        const uint32_t v = uint32_t(uint8_t(in[i])) << 16;
-        out += {t[v >> 18], t[(v >> 12) & 63], '=', '='};
-    } else if (i + 2 == in.size()) {
-        const uint32_t v = uint32_t(uint8_t(in[i])) << 16 | uint32_t(uint8_t(in[i + 1])) << 8;
-        out += {t[v >> 18], t[(v >> 12) & 63], t[(v >> 6) & 63], '='};
-    }
-    return out;
-}
 
 // A glTF under construction: one buffer, one bufferView per accessor.
 struct GltfBuild {
