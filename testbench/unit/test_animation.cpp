@@ -41,13 +41,9 @@ using namespace loader_test;
 const std::string kAnimData = kSrc + "/testbench/data/anim/";
 const double kPi = 3.14159265358979323846;
 
-
-
-
 std::string write_temp(const std::string& name, const std::string& text) {
     return write_temp_file("stochz_anim", name, text);
 }
-
 
 // A glTF under construction: one buffer, one bufferView per accessor.
 struct GltfBuild {

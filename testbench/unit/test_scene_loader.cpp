@@ -43,8 +43,6 @@ std::string slurp(const std::string& p) {
     return ss.str();
 }
 
-
-
 glm::dvec3 tri_normal(const Mesh& m, size_t t) {
     const glm::dvec3 a = m.positions[m.indices[3 * t]], b = m.positions[m.indices[3 * t + 1]],
                      c = m.positions[m.indices[3 * t + 2]];
@@ -86,7 +84,6 @@ template <class T>
 void append_pod(std::string& buf, std::initializer_list<T> vals) {
     for (T v : vals) buf.append(reinterpret_cast<const char*>(&v), sizeof(T));
 }
-
 
 std::string write_temp(const std::string& name, const std::string& text) {
     return write_temp_file("stochz_scene", name, text);
