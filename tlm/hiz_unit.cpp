@@ -153,7 +153,8 @@ CoarseDecision HizUnit::oracle_tile(const TileTxn& t) {
     const TileCoverage& c = *t.cov;
     const TileGeometry& g = *oracle_geo_;
     const int n = g.n(), spt = g.samples_per_tile();
-    std::vector<uint32_t> words(static_cast<size_t>(spt));
+    std::vector<uint32_t>& words = oracle_words_;  // reused: this runs for every tile
+    words.resize(static_cast<size_t>(spt));
     for (int l = 0; l < spt * 4 / int(kLineBytes); ++l)
         oracle_read_(map_.tile_addr(t.tile_index) + uint64_t(l) * kLineBytes,
                      reinterpret_cast<uint8_t*>(&words[size_t(l) * kLineBytes / 4]));

@@ -74,6 +74,7 @@ private:
     const SamplePattern* oracle_pattern_ = nullptr;
     const TileGeometry* oracle_geo_ = nullptr;
     LineReader oracle_read_;
+    std::vector<uint32_t> oracle_words_;
     std::function<bool(uint32_t)> tile_cleared_;
     void apply_feedback(const FeedbackMessage& m, sc_time& at);
     void drain_feedback(sc_time& at);

@@ -150,15 +150,14 @@ void write_outputs(const OutputOptions& o, const Scene& scene, const Config& cfg
             write_text(staging / "triangles.json", tj.dump(2) + "\n");
         }
         if (o.dump_samples) {
-            SamplePattern p(r.spp, cfg.scene.seed);
             std::vector<float> s;
             s.reserve(size_t(r.width) * r.height * r.spp * 5);
             for (int y = 0; y < r.height; ++y)
                 for (int x = 0; x < r.width; ++x)
                     for (int i = 0; i < r.spp; ++i) {
-                        SampleTUV t = p.tuv(x, y, i);
-                        s.push_back(float(x) + float(p.sub_x(i)) / kSubpixelScale);
-                        s.push_back(float(y) + float(p.sub_y(i)) / kSubpixelScale);
+                        SampleTUV t = pat.tuv(x, y, i);
+                        s.push_back(float(x) + float(pat.sub_x(i)) / kSubpixelScale);
+                        s.push_back(float(y) + float(pat.sub_y(i)) / kSubpixelScale);
                         s.push_back(t.t);
                         s.push_back(t.u);
                         s.push_back(t.v);
