@@ -3,6 +3,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "tlm/line_access.h"
 #include "tlm/trace.h"
 
 #include "rtl_models/codec.h"
@@ -29,14 +30,7 @@ sc_time CacheBlock::memory_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* 
     const sc_time now = sc_time_stamp();
     sc_time done = at;
     for (uint32_t off = 0; off < model_.line_bytes(); off += transaction_bytes_) {
-        mem_gp_.set_command(cmd);
-        mem_gp_.set_address(addr + off);
-        mem_gp_.set_data_ptr(data + off);
-        mem_gp_.set_data_length(transaction_bytes_);
-        mem_gp_.set_streaming_width(transaction_bytes_);
-        mem_gp_.set_byte_enable_ptr(nullptr);
-        mem_gp_.set_dmi_allowed(false);
-        mem_gp_.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+        prepare_line(mem_gp_, cmd, addr + off, data + off, transaction_bytes_);
         sc_time d = timed_ ? at - now : SC_ZERO_TIME;
         to_memory->b_transport(mem_gp_, d);
         if (mem_gp_.is_response_error())

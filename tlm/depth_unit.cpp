@@ -131,13 +131,8 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
             const uint32_t* w = &words_[l * kSamplesPerLine];
             bool held = header_was_clear || touched[l];
             if (!held) {
-                tlm::tlm_generic_payload dbg;
-                dbg.set_command(tlm::TLM_READ_COMMAND);
-                dbg.set_address(base + l * kLineBytes);
-                dbg.set_data_ptr(line_buf);
-                dbg.set_data_length(kLineBytes);
-                dbg.set_streaming_width(kLineBytes);
-                to_depth_cache->transport_dbg(dbg);
+                prepare_line(gp_, tlm::TLM_READ_COMMAND, base + l * kLineBytes, line_buf);
+                to_depth_cache->transport_dbg(gp_);
                 w = reinterpret_cast<const uint32_t*>(line_buf);
             }
             for (uint32_t i = 0; i < kSamplesPerLine; ++i) {

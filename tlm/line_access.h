@@ -9,17 +9,24 @@
 
 namespace stochz {
 
-template <class Socket>
-sc_core::sc_time line_access(Socket& port, tlm::tlm_generic_payload& gp, tlm::tlm_command cmd, uint64_t addr,
-                             uint8_t* data, const sc_core::sc_time& at, bool timed, const char* who) {
+// A generic payload for one whole line or bus transaction of `bytes`
+// (64 by default), no byte enables (timed or debug access).
+inline void prepare_line(tlm::tlm_generic_payload& gp, tlm::tlm_command cmd, uint64_t addr, uint8_t* data,
+                         uint32_t bytes = kLineBytes) {
     gp.set_command(cmd);
     gp.set_address(addr);
     gp.set_data_ptr(data);
-    gp.set_data_length(kLineBytes);
-    gp.set_streaming_width(kLineBytes);
+    gp.set_data_length(bytes);
+    gp.set_streaming_width(bytes);
     gp.set_byte_enable_ptr(nullptr);
     gp.set_dmi_allowed(false);
     gp.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+}
+
+template <class Socket>
+sc_core::sc_time line_access(Socket& port, tlm::tlm_generic_payload& gp, tlm::tlm_command cmd, uint64_t addr,
+                             uint8_t* data, const sc_core::sc_time& at, bool timed, const char* who) {
+    prepare_line(gp, cmd, addr, data);
     const sc_core::sc_time now = sc_core::sc_time_stamp();
     sc_core::sc_time d = timed ? at - now : sc_core::SC_ZERO_TIME;
     port->b_transport(gp, d);

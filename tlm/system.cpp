@@ -12,6 +12,7 @@
 #include "tlm/codec_unit.h"
 #include "tlm/depth_unit.h"
 #include "tlm/frontend.h"
+#include "tlm/line_access.h"
 #include "tlm/memory.h"
 #include "tlm/rasterizer.h"
 #include "tlm/trace.h"
@@ -148,11 +149,7 @@ struct Top : sc_module {
 
     static void debug_read(CacheBlock& cache, uint64_t addr, uint8_t* line) {
         tlm::tlm_generic_payload gp;
-        gp.set_command(tlm::TLM_READ_COMMAND);
-        gp.set_address(addr);
-        gp.set_data_ptr(line);
-        gp.set_data_length(64);
-        gp.set_streaming_width(64);
+        prepare_line(gp, tlm::TLM_READ_COMMAND, addr, line);
         cache.debug_access(gp);
     }
 
