@@ -33,7 +33,6 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
             case SetupResult::Culled: ++culled_; break;
             case SetupResult::Degenerate: ++degenerate_; break;
             case SetupResult::OutsideScreen: ++outside_; break;
-            case SetupResult::NotStatic: ++not_static_; break;
             default: break;
         }
     } else {

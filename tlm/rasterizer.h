@@ -44,7 +44,7 @@ private:
     TileCoverage cov_;
     uint64_t in_ = 0, culled_ = 0, degenerate_ = 0, outside_ = 0, no_samples_ = 0;
     int trace_ = -1;
-    uint64_t coverage_tests_ = 0, tiles_visited_ = 0, tiles_out_ = 0, samples_covered_ = 0, not_static_ = 0;
+    uint64_t coverage_tests_ = 0, tiles_visited_ = 0, tiles_out_ = 0, samples_covered_ = 0;
 };
 
 }  // namespace stochz
