@@ -4,20 +4,37 @@
 
 namespace stochz {
 
-CompressResult RawCodec::compress(const uint32_t* words, uint32_t n, uint8_t* out) {
+uint32_t StoredFunction::word_at(const SampleSite& s, const TileContext& ctx) const {
+    if (kind == DepthFunctionKind::StaticPlane) return encode_depth(ctx.format, plane.eval(s.x, s.y));
+    // Same evaluation as TriangleSetup::eval_depth: the raw motion+defocus form
+    // is never re-based; the others evaluate around their origin.
+    const float x = s.x - origin_x, y = s.y - origin_y;
+    return encode_depth(ctx.format, fn.eval(x, y, s.t, s.u, s.v, *ctx.globals));
+}
+
+void raw_store(const uint32_t* words, uint32_t n, uint8_t* out) {
     std::memcpy(out, words, size_t(n) * 4);  // host is little-endian (x86-64, checked in CMake)
+}
+
+bool raw_load(const uint8_t* in, uint32_t lines, uint32_t* words, uint32_t n) {
+    if (lines != 0 && uint64_t(lines) * kLineBytes < uint64_t(n) * 4) return false;
+    std::memcpy(words, in, size_t(n) * 4);
+    return true;
+}
+
+CompressResult RawCodec::compress(const TileContext& ctx, TileSamples& in, uint8_t* out) {
+    raw_store(in.words, ctx.n, out);
     CompressResult r;
     r.ok = false;
     r.mode = 0;
-    r.lines = (n * 4 + kLineBytes - 1) / kLineBytes;
+    r.lines = ctx.raw_lines();
     return r;
 }
 
-bool RawCodec::decompress(const uint8_t* in, uint32_t lines, uint8_t mode, uint32_t* words,
-                          uint32_t n) {
-    if (mode != 0 || (lines != 0 && uint64_t(lines) * kLineBytes < uint64_t(n) * 4)) return false;
-    std::memcpy(words, in, size_t(n) * 4);
-    return true;
+bool RawCodec::decompress(const TileContext& ctx, const uint8_t* in, uint32_t lines, uint8_t mode,
+                          TileSamples& out) {
+    if (mode != 0) return false;
+    return raw_load(in, lines, out.words, ctx.n);
 }
 
 std::unique_ptr<TileCodec> make_codec(const std::string& name) {

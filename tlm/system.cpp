@@ -219,8 +219,8 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
             if (h.clear) {
                 ++tiles_clear;
                 std::fill(words.begin(), words.end(), clearw);
-            } else if (!top->codec.codec().decompress(mem + top->map.tile_addr(ti), h.lines, h.mode, words.data(),
-                                                      uint32_t(n))) {
+            } else if (h.mode != kCodecModeRaw || !raw_load(mem + top->map.tile_addr(ti), h.lines, words.data(),
+                                                             uint32_t(n))) {
                 ++bad_headers;
                 std::fill(words.begin(), words.end(), clearw);
             }

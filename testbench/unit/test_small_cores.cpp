@@ -30,14 +30,19 @@ TEST(RawCodec, RoundTripAndRejectsWhatItCannotDecode) {
         std::vector<uint32_t> in(n), out(n);
         for (auto& w : in) w = rng();
         std::vector<uint8_t> bytes(n * 4);
-        CompressResult r = c.compress(in.data(), n, bytes.data());
+        TileContext ctx;
+        ctx.n = n;
+        TileSamples ts_in, ts_out;
+        ts_in.words = in.data();
+        ts_out.words = out.data();
+        CompressResult r = c.compress(ctx, ts_in, bytes.data());
         EXPECT_FALSE(r.ok);  // RAW never compresses
         EXPECT_EQ(r.lines, n * 4 / 64);
-        ASSERT_TRUE(c.decompress(bytes.data(), 0, 0, out.data(), n));
+        ASSERT_TRUE(c.decompress(ctx, bytes.data(), 0, 0, ts_out));
         EXPECT_EQ(in, out);
-        EXPECT_FALSE(c.decompress(bytes.data(), 0, 3, out.data(), n)) << "a mode RAW does not have";
+        EXPECT_FALSE(c.decompress(ctx, bytes.data(), 0, 3, ts_out)) << "a mode RAW does not have";
         if (r.lines > 1) {  // (0 lines in a header means "full size")
-            EXPECT_FALSE(c.decompress(bytes.data(), r.lines - 1, 0, out.data(), n)) << "fewer lines than the tile";
+            EXPECT_FALSE(c.decompress(ctx, bytes.data(), r.lines - 1, 0, ts_out)) << "fewer lines than the tile";
         }
     }
     EXPECT_NE(make_codec("raw"), nullptr);
