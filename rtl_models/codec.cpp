@@ -37,8 +37,8 @@ bool RawCodec::decompress(const TileContext& ctx, const uint8_t* in, uint32_t li
     return raw_load(in, lines, out.words, ctx.n);
 }
 
-std::unique_ptr<TileCodec> make_codec(const std::string& name) {
-    if (name == "raw") return std::make_unique<RawCodec>();
+std::unique_ptr<TileCodec> make_codec(const CodecOptions& opt) {
+    if (opt.name == "raw") return std::make_unique<RawCodec>();
     return nullptr;
 }
 

@@ -125,7 +125,20 @@ public:
 void raw_store(const uint32_t* words, uint32_t n, uint8_t* out);
 bool raw_load(const uint8_t* in, uint32_t lines, uint32_t* words, uint32_t n);
 
-// Codec by config name; nullptr if not implemented.
-std::unique_ptr<TileCodec> make_codec(const std::string& name);
+// What selects and parameterises a codec (config keys codec.*).
+struct CodecOptions {
+    std::string name = "raw";      // raw | depth_offset | plane | combined | anchor | aham11 | gpe | ...
+    bool do_opportunistic = false; // depth offset: grow refs from HiZ bounds (Paper I §3.2.2)
+    uint32_t do_ref_bits = 16;     // depth offset refs: 16 (Paper I) or 32 (full precision)
+    uint32_t pe_max_planes = 4;    // plane encoding: planes the format holds
+};
+
+// Codec by options; nullptr if not implemented.
+std::unique_ptr<TileCodec> make_codec(const CodecOptions& opt);
+inline std::unique_ptr<TileCodec> make_codec(const std::string& name) {
+    CodecOptions o;
+    o.name = name;
+    return make_codec(o);
+}
 
 }  // namespace stochz
