@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+#include "codec_function.h"
+
 namespace stochz {
 
 uint32_t StoredFunction::word_at(const SampleSite& s, const TileContext& ctx) const {
@@ -39,6 +41,8 @@ bool RawCodec::decompress(const TileContext& ctx, const uint8_t* in, uint32_t li
 
 std::unique_ptr<TileCodec> make_codec(const CodecOptions& opt) {
     if (opt.name == "raw") return std::make_unique<RawCodec>();
+    if (opt.name == "plane") return std::make_unique<PlaneCodec>(opt.pe_max_planes);
+    if (opt.name == "gpe") return std::make_unique<GpeCodec>();
     return nullptr;
 }
 

@@ -1,0 +1,745 @@
+// Function codecs (plane encoding, Paper I §3.1; GPE, Paper III) against a
+// plain brute-force depth test: tiles are built by rasterizing random static,
+// moving and defocused triangles with a per-sample LESS test that records each
+// sample's last writer; the codec must rebuild every word bit for bit, and the
+// index must name the function that wrote the sample. Mode capacities are
+// checked against counts worked out by hand from docs/CODECS_FUNCTION.md.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <random>
+#include <vector>
+
+#include "rtl_models/codec.h"
+#include "rtl_models/codec_function.h"
+#include "rtl_models/depth_function.h"
+#include "rtl_models/raster_core.h"
+#include "rtl_models/scene.h"
+#include "rtl_models/tile_sites.h"
+
+using namespace stochz;
+
+namespace {
+
+struct Shape {
+    int tile_w, tile_h, tile_n, spp;
+};
+const Shape kShapes[] = {{8, 8, 1, 1}, {8, 8, 1, 4}, {4, 4, 4, 4}, {4, 4, 4, 16}, {8, 8, 4, 16}, {16, 16, 1, 4}};
+const DepthFormat kFormats[] = {DepthFormat::Unorm24, DepthFormat::Unorm16, DepthFormat::Float32,
+                                DepthFormat::Float32Complementary};
+
+bool same_bits(float a, float b) { return std::memcmp(&a, &b, 4) == 0; }
+
+// Same function (the fields word_at reads), compared bit for bit.
+bool same_function(const StoredFunction& a, const StoredFunction& b) {
+    if (a.kind != b.kind) return false;
+    if (a.kind == DepthFunctionKind::StaticPlane)
+        return same_bits(a.plane.A, b.plane.A) && same_bits(a.plane.B, b.plane.B) && same_bits(a.plane.C, b.plane.C) &&
+               a.plane.xr == b.plane.xr && a.plane.yr == b.plane.yr;
+    if (a.fn.kind != b.fn.kind || a.origin_x != b.origin_x || a.origin_y != b.origin_y) return false;
+    for (int i = 0; i < depth_function_coefficients(a.kind); ++i)
+        if (!same_bits(a.fn.k[i], b.fn.k[i])) return false;
+    return true;
+}
+
+// A frame, its projection and lens, and one tile in it.
+struct Rig {
+    static constexpr int W = 64, H = 48;
+    glm::dmat4 proj = make_perspective_d3d(0.9, double(W) / H, 0.5, 80.0);
+    double R = 0.08, F = 6.0;
+    Shape shape;
+    DepthFormat fmt;
+    bool defocus6 = false, grid8 = false;
+    SamplePattern pat;
+    TileGeometry geo;
+    DepthGlobals g;
+    int tx = 1, ty = 1, group = 0;
+    std::vector<SampleSite> sites;
+    TileContext ctx;
+
+    Rig(Shape s, DepthFormat f, uint64_t seed) : shape(s), fmt(f), pat(s.spp, seed) {
+        geo.width = W;
+        geo.height = H;
+        geo.tile_w = s.tile_w;
+        geo.tile_h = s.tile_h;
+        geo.spp = s.spp;
+        geo.tile_samples = s.tile_n;
+        geo.init_groups(pat);
+        const double c0 = -proj[0][0] * R, c1 = proj[0][0] * R / F;
+        g = make_depth_globals(proj, c0, c1, proj[1][1] / proj[0][0], W, H, fmt);
+        if (s.tile_w == 16) tx = ty = 1;
+        set_tile(1, 1, 0);
+    }
+    void set_tile(int x, int y, int gr) {
+        tx = x;
+        ty = y;
+        group = gr;
+        sites.resize(geo.samples_per_tile());
+        tile_sample_sites(pat, geo, tx, ty, group, sites.data());
+        ctx.format = fmt;
+        ctx.clear_word = clear_word(fmt);
+        ctx.n = uint32_t(geo.samples_per_tile());
+        ctx.tile_w = uint32_t(geo.tile_w);
+        ctx.tile_h = uint32_t(geo.tile_h);
+        ctx.tile_n = uint32_t(geo.n());
+        ctx.sites = sites.data();
+        g.grid8 = grid8;
+        ctx.globals = &g;
+    }
+    double c0() const { return -proj[0][0] * R; }
+    double c1() const { return proj[0][0] * R / F; }
+
+    // A clip-space vertex at screen (sx, sy) and clip w.
+    glm::vec4 clip(double sx, double sy, double w) const {
+        double z = -proj[2][2] * w + proj[3][2];
+        return glm::vec4(float((2.0 * sx / W - 1.0) * w), float((1.0 - 2.0 * sy / H) * w), float(z), float(w));
+    }
+};
+
+enum class Motion { Static, Translation, PerVertex, Defocus, MotionDefocus };
+
+// A triangle around the rig's tile (overlapping it, usually partly).
+ClipTriangle random_triangle(std::mt19937& rng, const Rig& r, Motion m) {
+    std::uniform_real_distribution<double> U(0, 1);
+    const double x0 = r.tx * r.geo.tile_w - 6, y0 = r.ty * r.geo.tile_h - 6;
+    const double span_x = r.geo.tile_w + 12, span_y = r.geo.tile_h + 12;
+    ClipTriangle t;
+    RenderState rs;
+    rs.cull = CullMode::None;
+    rs.compare = CompareFunc::Less;
+    t.flags = rs.flags();
+    const double dx = (U(rng) - 0.5) * 8, dy = (U(rng) - 0.5) * 8, dw = (U(rng) - 0.5) * 1.0;
+    for (int k = 0; k < 3; ++k) {
+        double sx = x0 + U(rng) * span_x, sy = y0 + U(rng) * span_y, w = 2.0 + U(rng) * 6.0;
+        t.open[k] = r.clip(sx, sy, w);
+        t.close[k] = t.open[k];
+        if (m == Motion::Translation) {
+            t.close[k] = r.clip(sx + dx, sy + dy, w + dw);
+        } else if (m == Motion::PerVertex || m == Motion::MotionDefocus) {
+            t.close[k] = r.clip(sx + (U(rng) - 0.5) * 8, sy + (U(rng) - 0.5) * 8, w + (U(rng) - 0.5));
+        }
+        if (m == Motion::Defocus || m == Motion::MotionDefocus) {
+            t.coc_open[k] = float(r.c0() + r.c1() * t.open[k].w);
+            t.coc_close[k] = float(r.c0() + r.c1() * t.close[k].w);
+        }
+    }
+    if (m == Motion::Translation) {  // equal fp32 motion vectors (z follows w)
+        glm::vec4 d = t.close[0] - t.open[0];
+        for (int k = 1; k < 3; ++k) {
+            t.close[k] = t.open[k] + d;
+            t.close[k].z = t.close[k].w * float(-r.proj[2][2]) + float(r.proj[3][2]);
+        }
+    }
+    return t;
+}
+
+// The brute-force tile: words and the last writer of every sample.
+struct BruteTile {
+    std::vector<uint32_t> words;
+    TileFunctions fns;
+    int written = 0;
+};
+
+// Rasterizes the triangles into the rig's tile with a plain per-sample LESS
+// test. Every triangle gets a StoredFunction (with grid8: one per 8x8 block it
+// writes, re-based as the rasterizer evaluates it), appended in draw order
+// even if all its samples are overwritten later (the codec deletes those).
+BruteTile brute_force(Rig& r, const std::vector<ClipTriangle>& tris) {
+    BruteTile bt;
+    const int n = r.geo.samples_per_tile(), slots = r.geo.n();
+    bt.words.assign(n, r.ctx.clear_word);
+    std::memset(bt.fns.index, kClearIndex, sizeof bt.fns.index);
+    for (const ClipTriangle& tri : tris) {
+        TriangleSetup s;
+        if (setup_triangle(tri, r.geo, r.fmt, s, &r.g, r.defocus6) != SetupResult::Ok) continue;
+        TileCoverage cov;
+        if (!rasterize_tile(s, r.pat, r.geo, r.fmt, r.tx, r.ty, cov, r.group)) continue;
+        std::map<std::pair<int, int>, uint8_t> ids;  // (block x, block y) -> function id
+        for (int i = 0; i < n; ++i) {
+            if (!cov.mask.test(i)) continue;
+            const int pix = i / slots, slot = i % slots;
+            const int px = r.tx * r.geo.tile_w + pix % r.geo.tile_w, py = r.ty * r.geo.tile_h + pix / r.geo.tile_w;
+            const int si = r.geo.member(r.group, slot);
+            const uint32_t w = triangle_sample_word(s, r.pat, r.fmt, px, py, si);
+            if (!(depth_key(r.fmt, w) < depth_key(r.fmt, bt.words[i]))) continue;
+            bt.words[i] = w;
+            ++bt.written;
+            const bool rebase = s.stochastic && r.g.grid8 && s.fn.kind != DepthFunctionKind::MotionDefocus;
+            std::pair<int, int> key = rebase ? std::make_pair(px & ~7, py & ~7) : std::make_pair(0, 0);
+            auto it = ids.find(key);
+            if (it == ids.end()) {
+                StoredFunction f;
+                if (!s.stochastic) {
+                    f.kind = DepthFunctionKind::StaticPlane;
+                    f.plane = s.plane;
+                } else {
+                    f.kind = s.fn.kind;
+                    f.fn = rebase ? s.fn.rebased(key.first, key.second) : s.fn;
+                    if (rebase) {
+                        f.origin_x = float(key.first);
+                        f.origin_y = float(key.second);
+                    }
+                }
+                it = ids.emplace(key, uint8_t(bt.fns.fns.size())).first;
+                bt.fns.fns.push_back(f);
+            }
+            bt.fns.index[i] = it->second;
+        }
+    }
+    return bt;
+}
+
+// Bits of a GPE tile as docs/CODECS_FUNCTION.md draws it (restated here, not
+// taken from the codec): 6 header bits, per function its kind and
+// coefficients, n index codes.
+uint32_t doc_gpe_bits(const TileFunctions& tf, uint32_t n, bool any_clear) {
+    uint32_t bits = 6, used = 0;
+    for (const StoredFunction& f : tf.fns) {
+        ++used;
+        if (f.kind == DepthFunctionKind::StaticPlane) {
+            bits += 3 + 96 + 46;
+        } else {
+            bits += 3 + 1 + 32 * depth_function_coefficients(f.kind);
+            if (f.origin_x != 0 || f.origin_y != 0) bits += 22;
+        }
+    }
+    uint32_t codes = used + (any_clear ? 1 : 0), ib = 0;
+    while ((1u << ib) < codes) ++ib;
+    return bits + n * ib;
+}
+
+struct RoundTripStats {
+    int tiles = 0, compressed = 0, samples_written = 0, functions = 0, lines = 0;
+    int kinds[kDepthFunctionKinds] = {};
+};
+
+// Compresses the brute-force tile, and if it fits, checks the decoded words
+// against the brute-force words and the decoded index against the writers.
+void round_trip(TileCodec& codec, Rig& r, const BruteTile& bt, RoundTripStats& st, int expect_lines = -1) {
+    const uint32_t n = r.ctx.n;
+    std::vector<uint32_t> words = bt.words;
+    TileFunctions fns = bt.fns;
+    TileSamples in;
+    in.words = words.data();
+    in.fns = &fns;
+    std::vector<uint8_t> buf(r.ctx.raw_lines() * kLineBytes + 64, 0xcd);
+    CompressResult cr = codec.compress(r.ctx, in, buf.data());
+    ++st.tiles;
+    // The words themselves are never touched by compress.
+    ASSERT_EQ(0, std::memcmp(words.data(), bt.words.data(), n * 4));
+    if (expect_lines >= 0) {
+        if (expect_lines == 0) {
+            ASSERT_FALSE(cr.ok);
+        } else {
+            ASSERT_TRUE(cr.ok);
+            ASSERT_EQ(cr.lines, uint32_t(expect_lines));
+        }
+    }
+    if (!cr.ok) {
+        // Failure stores the tile RAW.
+        EXPECT_EQ(cr.mode, 0);
+        EXPECT_EQ(cr.lines, r.ctx.raw_lines());
+        EXPECT_EQ(0, std::memcmp(buf.data(), bt.words.data(), n * 4));
+        return;
+    }
+    ++st.compressed;
+    st.lines += int(cr.lines);
+    for (uint32_t i = 0; i < n; ++i) st.samples_written += bt.fns.index[i] != kClearIndex;
+    st.functions += int(fns.fns.size());
+    for (const StoredFunction& f : fns.fns) ++st.kinds[int(f.kind)];
+    ASSERT_GE(cr.lines, 1u);
+    ASSERT_LT(cr.lines, r.ctx.raw_lines());
+    ASSERT_EQ(cr.mode, cr.lines);
+    std::vector<uint32_t> dec(n, 0x12345678);
+    TileFunctions dfns;
+    dfns.fns.resize(7);  // stale contents must be replaced
+    TileSamples out;
+    out.words = dec.data();
+    out.fns = &dfns;
+    ASSERT_TRUE(codec.decompress(r.ctx, buf.data(), cr.lines, cr.mode, out));
+    int distinct_writers = 0;
+    {
+        std::vector<bool> seen(bt.fns.fns.size());
+        for (uint32_t i = 0; i < n; ++i)
+            if (bt.fns.index[i] != kClearIndex && !seen[bt.fns.index[i]]) {
+                seen[bt.fns.index[i]] = true;
+                ++distinct_writers;
+            }
+    }
+    EXPECT_EQ(int(dfns.fns.size()), distinct_writers);  // unused functions deleted
+    for (uint32_t i = 0; i < n; ++i) {
+        ASSERT_EQ(dec[i], bt.words[i]) << "sample " << i << " of " << n;
+        if (bt.fns.index[i] == kClearIndex) {
+            ASSERT_EQ(dfns.index[i], kClearIndex);
+        } else {
+            ASSERT_LT(dfns.index[i], dfns.fns.size());
+            ASSERT_TRUE(same_function(dfns.fns[dfns.index[i]], bt.fns.fns[bt.fns.index[i]])) << "sample " << i;
+        }
+        // The compressor's in-place deletion agrees with the decoded tile.
+        ASSERT_EQ(fns.index[i], dfns.index[i]);
+    }
+    // Decoding without out.fns gives the same words.
+    std::vector<uint32_t> dec2(n);
+    TileSamples out2;
+    out2.words = dec2.data();
+    ASSERT_TRUE(codec.decompress(r.ctx, buf.data(), cr.lines, cr.mode, out2));
+    ASSERT_EQ(dec2, bt.words);
+}
+
+std::vector<ClipTriangle> random_scene(std::mt19937& rng, const Rig& r, int count, bool static_only) {
+    std::vector<ClipTriangle> tris;
+    for (int k = 0; k < count; ++k) {
+        Motion m = Motion::Static;
+        if (!static_only) m = Motion(rng() % 5);
+        tris.push_back(random_triangle(rng, r, m));
+    }
+    return tris;
+}
+
+}  // namespace
+
+// --- Round trips on rasterized tiles ----------------------------------------
+
+TEST(PlaneCodec, RoundTripOnRasterizedStaticTiles) {
+    uint64_t seed = 1;
+    for (const Shape& sh : kShapes)
+        for (DepthFormat fmt : kFormats) {
+            Rig r(sh, fmt, seed++);
+            PlaneCodec codec(4);
+            std::mt19937 rng(uint32_t(seed * 977));
+            RoundTripStats st;
+            for (int it = 0; it < 60; ++it) {
+                r.set_tile(1 + it % 2, 1, int(rng() % r.geo.groups()));
+                BruteTile bt = brute_force(r, random_scene(rng, r, 1 + it % 6, true));
+                round_trip(codec, r, bt, st);
+                if (HasFatalFailure()) return;
+            }
+            // Tiles of one or two planes must compress in every shape.
+            EXPECT_GT(st.compressed, 0) << sh.tile_w << "x" << sh.tile_h << "x" << sh.tile_n << " " << format_name(fmt);
+            std::printf("[pe] %2dx%2dx%d spp %2d %-22s: %2d/%d compressed, %.1f lines, %d planes, %d samples\n",
+                        sh.tile_w, sh.tile_h, sh.tile_n, sh.spp, format_name(fmt), st.compressed, st.tiles,
+                        st.compressed ? double(st.lines) / st.compressed : 0.0, st.functions, st.samples_written);
+        }
+}
+
+TEST(GpeCodec, RoundTripOnRasterizedMovingAndDefocusedTiles) {
+    uint64_t seed = 100;
+    for (const Shape& sh : kShapes)
+        for (DepthFormat fmt : kFormats)
+            for (int variant = 0; variant < 3; ++variant) {  // 0: screen origin; 1: grid8 origins; 2: defocus6
+                Rig r(sh, fmt, seed++);
+                r.grid8 = variant == 1;
+                r.defocus6 = variant == 2;
+                GpeCodec codec;
+                std::mt19937 rng(uint32_t(seed * 131));
+                RoundTripStats st;
+                for (int it = 0; it < 30; ++it) {
+                    r.set_tile(1 + it % 2, 1, int(rng() % r.geo.groups()));
+                    BruteTile bt = brute_force(r, random_scene(rng, r, 1 + it % 5, false));
+                    // The fewest lines the documented layout needs, among 1, 2, 3, 4, 8 below RAW.
+                    TileFunctions used = bt.fns;
+                    bool any_clear = false;
+                    {
+                        std::vector<int> count(used.fns.size());
+                        for (uint32_t i = 0; i < r.ctx.n; ++i) {
+                            if (used.index[i] == kClearIndex) any_clear = true;
+                            else ++count[used.index[i]];
+                        }
+                        std::vector<StoredFunction> kept;
+                        for (size_t j = 0; j < used.fns.size(); ++j)
+                            if (count[j]) kept.push_back(used.fns[j]);
+                        used.fns = kept;
+                    }
+                    const uint32_t bits = doc_gpe_bits(used, r.ctx.n, any_clear);
+                    int expect = 0;
+                    if (used.fns.size() <= 31)
+                        for (int l : {1, 2, 3, 4, 8})
+                            if (uint32_t(l) < r.ctx.raw_lines() && uint32_t(l) * 512 >= bits) {
+                                expect = l;
+                                break;
+                            }
+                    round_trip(codec, r, bt, st, expect);
+                    if (HasFatalFailure()) return;
+                }
+                EXPECT_GT(st.compressed, 0) << sh.tile_w << "x" << sh.tile_h << "x" << sh.tile_n << " "
+                                            << format_name(fmt) << " variant " << variant;
+                // Non-vacuous: moving/defocused functions were in the compressed tiles.
+                EXPECT_GT(st.functions - st.kinds[0], 0) << sh.tile_w << "x" << sh.tile_h << "x" << sh.tile_n;
+                std::printf("[gpe] %2dx%2dx%d spp %2d %-22s v%d: %2d/%d compressed, %.1f lines, %d fns "
+                            "(static %d tr %d vm %d d8 %d d6 %d md %d), %d samples\n",
+                            sh.tile_w, sh.tile_h, sh.tile_n, sh.spp, format_name(fmt), variant, st.compressed, st.tiles,
+                            st.compressed ? double(st.lines) / st.compressed : 0.0, st.functions, st.kinds[0],
+                            st.kinds[1], st.kinds[2], st.kinds[3], st.kinds[4], st.kinds[5], st.samples_written);
+            }
+}
+
+// GPE holds static planes too (Paper III: the static case falls back to plane encoding).
+TEST(GpeCodec, RoundTripOnStaticTiles) {
+    Rig r({16, 16, 1, 4}, DepthFormat::Unorm24, 7);
+    GpeCodec codec;
+    std::mt19937 rng(5);
+    RoundTripStats st;
+    for (int it = 0; it < 40; ++it) {
+        BruteTile bt = brute_force(r, random_scene(rng, r, 1 + it % 8, true));
+        round_trip(codec, r, bt, st);
+        if (HasFatalFailure()) return;
+    }
+    EXPECT_GT(st.compressed, 20);
+}
+
+// --- Adversarial tiles --------------------------------------------------------
+
+namespace {
+StoredFunction static_plane(float A, float B, float C, float xr, float yr) {
+    StoredFunction f;
+    f.kind = DepthFunctionKind::StaticPlane;
+    f.plane.A = A;
+    f.plane.B = B;
+    f.plane.C = C;
+    f.plane.xr = xr;
+    f.plane.yr = yr;
+    return f;
+}
+// A hand-made tile: words are whatever each function gives (brute force = word_at).
+BruteTile hand_tile(const Rig& r, const std::vector<StoredFunction>& fns, const std::vector<uint8_t>& index) {
+    BruteTile bt;
+    bt.fns.fns = fns;
+    bt.words.resize(r.ctx.n);
+    for (uint32_t i = 0; i < r.ctx.n; ++i) {
+        bt.fns.index[i] = index[i];
+        bt.words[i] = index[i] == kClearIndex ? r.ctx.clear_word : fns[index[i]].word_at(r.sites[i], r.ctx);
+    }
+    return bt;
+}
+}  // namespace
+
+TEST(FunctionCodecs, AllClearedAndOneSampleWritten) {
+    for (const Shape& sh : kShapes) {
+        Rig r(sh, DepthFormat::Unorm24, 3);
+        PlaneCodec pe(4);
+        GpeCodec gpe;
+        RoundTripStats st;
+        std::vector<uint8_t> idx(r.ctx.n, kClearIndex);
+        BruteTile cleared = hand_tile(r, {}, idx);
+        round_trip(pe, r, cleared, st, 1);
+        round_trip(gpe, r, cleared, st, 1);
+        idx[r.ctx.n / 2] = 0;
+        BruteTile one = hand_tile(r, {static_plane(0.001f, -0.002f, 0.5f, 9.5f, 10.25f)}, idx);
+        round_trip(pe, r, one, st);
+        round_trip(gpe, r, one, st);
+        EXPECT_EQ(st.compressed, 4) << sh.tile_w << "x" << sh.tile_h << "x" << sh.tile_n;
+    }
+}
+
+TEST(FunctionCodecs, EverySampleADifferentFunctionFailsCleanly) {
+    Rig r({8, 8, 1, 1}, DepthFormat::Float32, 4);
+    std::vector<StoredFunction> fns;
+    std::vector<uint8_t> idx(r.ctx.n);
+    for (uint32_t i = 0; i < r.ctx.n; ++i) {
+        fns.push_back(static_plane(1e-3f * float(i), 2e-3f, 0.25f + 0.001f * float(i), 8.0f, 8.0f));
+        idx[i] = uint8_t(i);
+    }
+    BruteTile bt = hand_tile(r, fns, idx);
+    RoundTripStats st;
+    PlaneCodec pe(31);
+    GpeCodec gpe;
+    round_trip(pe, r, bt, st, 0);
+    round_trip(gpe, r, bt, st, 0);
+}
+
+// Paper I: the compressor works with one plane more than the format holds.
+TEST(PlaneCodec, DeletesTheUnusedPlaneOfFivePlusOne) {
+    Rig r({8, 8, 1, 1}, DepthFormat::Unorm24, 5);
+    std::vector<StoredFunction> fns;
+    for (int j = 0; j < 5; ++j) fns.push_back(static_plane(0.01f * j, -0.003f, 0.2f + 0.1f * j, 12.0f, 11.5f));
+    std::vector<uint8_t> idx(r.ctx.n);
+    for (uint32_t i = 0; i < r.ctx.n; ++i) idx[i] = uint8_t(i % 5 == 1 ? 0 : i % 5);  // plane 1 unused
+    BruteTile bt = hand_tile(r, fns, idx);
+    PlaneCodec pe(4);
+    RoundTripStats st;
+    round_trip(pe, r, bt, st, 2);  // 4 planes: 2 lines at 8x8x1
+    // Without the deletion five planes exceed pe_max_planes = 4.
+    for (uint32_t i = 0; i < r.ctx.n; ++i) idx[i] = uint8_t(i % 5);
+    round_trip(pe, r, hand_tile(r, fns, idx), st, 0);
+    // An index naming no function (or kNoFunction) never compresses.
+    idx[3] = kNoFunction;
+    BruteTile bad = hand_tile(r, fns, std::vector<uint8_t>(r.ctx.n, 0));
+    bad.fns.index[3] = kNoFunction;
+    round_trip(pe, r, bad, st, 0);
+    bad.fns.index[3] = 9;
+    round_trip(pe, r, bad, st, 0);
+}
+
+TEST(FunctionCodecs, PlaneCodecRejectsNonStaticAndOffGridReferencePoints) {
+    Rig r({8, 8, 1, 1}, DepthFormat::Unorm24, 6);
+    PlaneCodec pe(4);
+    GpeCodec gpe;
+    RoundTripStats st;
+    std::vector<uint8_t> idx(r.ctx.n, 0);
+    // Reference point off the 1/256 grid, negative, or past 2^23 / 256: not exact in 23 bits.
+    for (float xr : {8.001f, -1.0f, 32768.0f}) {
+        BruteTile bt = hand_tile(r, {static_plane(0.01f, 0.0f, 0.5f, xr, 8.0f)}, idx);
+        round_trip(pe, r, bt, st, 0);
+        round_trip(gpe, r, bt, st, 0);
+    }
+    // The largest exact reference point.
+    BruteTile edge = hand_tile(r, {static_plane(1e-6f, 0.0f, 0.5f, 16384.0f, 32767.99609375f)}, idx);
+    round_trip(pe, r, edge, st, 1);
+    StoredFunction t;
+    t.kind = t.fn.kind = DepthFunctionKind::Translation;
+    t.fn.k[0] = 1e-3f; t.fn.k[1] = 1e-3f; t.fn.k[2] = -1.0f; t.fn.k[3] = -2.0f; t.fn.k[4] = 0.1f;
+    BruteTile moving = hand_tile(r, {t}, idx);
+    round_trip(pe, r, moving, st, 0);
+    round_trip(gpe, r, moving, st, 1);
+    // kind and fn.kind disagreeing: not encodable (word_at evaluates fn.kind).
+    t.fn.kind = DepthFunctionKind::Defocus8;
+    round_trip(gpe, r, hand_tile(r, {t}, idx), st, 0);
+    // An origin off the 8-pixel grid is not encodable either.
+    t.fn.kind = DepthFunctionKind::Translation;
+    t.origin_x = 4.0f;
+    round_trip(gpe, r, hand_tile(r, {t}, idx), st, 0);
+    t.origin_x = 16376.0f;
+    t.origin_y = 8.0f;
+    round_trip(gpe, r, hand_tile(r, {t}, idx), st, 1);
+}
+
+TEST(FunctionCodecs, ExtremeCoefficientsRoundTrip) {
+    const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+    const float big = std::numeric_limits<float>::max(), tiny = std::numeric_limits<float>::denorm_min();
+    const float vals[] = {big, -big, tiny, -tiny, inf, -inf, nan, 0.0f, -0.0f, 1.0f, 0.5f};
+    for (DepthFormat fmt : kFormats) {
+        Rig r({8, 8, 4, 16}, fmt, 8);
+        GpeCodec gpe;
+        PlaneCodec pe(4);
+        RoundTripStats st;
+        std::mt19937 rng(int(fmt) + 1);
+        for (int it = 0; it < 200; ++it) {
+            std::vector<StoredFunction> fns;
+            const int nf = 1 + int(rng() % 3);
+            bool all_static = true;
+            for (int j = 0; j < nf; ++j) {
+                StoredFunction f;
+                f.kind = DepthFunctionKind(rng() % kDepthFunctionKinds);
+                all_static = all_static && f.kind == DepthFunctionKind::StaticPlane;
+                f.fn.kind = f.kind;
+                for (int q = 0; q < 18; ++q) f.fn.k[q] = vals[rng() % 11];
+                f.plane = DepthPlane{vals[rng() % 11], vals[rng() % 11], vals[rng() % 11], 8.0f, 8.5f};
+                if (f.kind != DepthFunctionKind::StaticPlane && rng() % 2) {
+                    f.origin_x = 8.0f;
+                    f.origin_y = 8.0f;
+                }
+                fns.push_back(f);
+            }
+            std::vector<uint8_t> idx(r.ctx.n);
+            for (auto& v : idx) v = uint8_t(rng() % (nf + 1) == uint32_t(nf) ? kClearIndex : rng() % nf);
+            BruteTile bt = hand_tile(r, fns, idx);
+            round_trip(gpe, r, bt, st);
+            if (all_static) round_trip(pe, r, bt, st);
+            if (HasFatalFailure()) return;
+        }
+        EXPECT_GT(st.compressed, 150);
+    }
+}
+
+// --- Mode tables --------------------------------------------------------------
+
+TEST(FunctionCodecs, PlaneModeCapacitiesMatchHandCounts) {
+    // A plane is 3 x 32 coefficient bits + 2 x 23 reference-point bits = 142;
+    // P planes take index_bits(P + 1) a sample (the all-ones code: cleared).
+    EXPECT_EQ(kPlaneBits, 142u);
+    // 8x8x1 (64 samples, 4 lines RAW):
+    //   1 line:  2 * 142 + 64 * 2 = 412 <= 512;  3 * 142 + 64 * 2 = 554 > 512
+    //   2 lines: 5 * 142 + 64 * 3 = 902 <= 1024; 6 * 142 + 64 * 3 = 1044 > 1024
+    //   3 lines: 9 * 142 + 64 * 4 = 1534 <= 1536; 10 * 142 + 64 * 4 = 1676 > 1536
+    EXPECT_EQ(pe_capacity(64, 1, 31), 2u);
+    EXPECT_EQ(pe_capacity(64, 2, 31), 5u);
+    EXPECT_EQ(pe_capacity(64, 3, 31), 9u);
+    EXPECT_EQ(pe_capacity(64, 2, 4), 4u);  // Paper I's 4 planes: 2 lines (Paper I: 1 line, 96-bit planes)
+    // 16x16x1 (256 samples, 16 lines RAW):
+    //   1 line:  1 * 142 + 256 * 1 = 398;  2 * 142 + 256 * 2 = 796 > 512
+    //   2 lines: 3 * 142 + 256 * 2 = 938;  4 * 142 + 256 * 3 = 1336 > 1024
+    //   3 lines: 5 * 142 + 256 * 3 = 1478; 6 * 142 + 768 = 1620 > 1536
+    //   4 lines: 7 * 142 + 768 = 1762;     8 * 142 + 256 * 4 = 2160 > 2048
+    //   8 lines: 19 * 142 + 256 * 5 = 3978; 20 * 142 + 1280 = 4120 > 4096
+    EXPECT_EQ(pe_capacity(256, 1, 31), 1u);
+    EXPECT_EQ(pe_capacity(256, 2, 31), 3u);
+    EXPECT_EQ(pe_capacity(256, 3, 31), 5u);
+    EXPECT_EQ(pe_capacity(256, 4, 31), 7u);
+    EXPECT_EQ(pe_capacity(256, 8, 31), 19u);
+    EXPECT_EQ(pe_max_lines(4), 3u);
+    EXPECT_EQ(pe_max_lines(16), 15u);
+    EXPECT_EQ(pe_max_lines(64), 15u);  // the tile table has 15 modes
+    PlaneCodec pe(4);
+    EXPECT_STREQ(pe.mode_name(0), "raw");
+    Rig r({8, 8, 1, 1}, DepthFormat::Unorm24, 1);
+    std::vector<uint8_t> idx(r.ctx.n, kClearIndex);
+    RoundTripStats st;
+    round_trip(pe, r, hand_tile(r, {}, idx), st, 1);
+    EXPECT_STREQ(pe.mode_name(1), "pe1x2");
+    EXPECT_STREQ(pe.mode_name(2), "pe2x4");
+}
+
+TEST(FunctionCodecs, GpeModeCapacitiesMatchHandCounts) {
+    // Per function: kind 3 bits; non-static + 1 origin flag (+ 22 origin bits);
+    // coefficients 32 bits each; static planes A, B, C + 2 x 23. Header 6 bits.
+    EXPECT_EQ(gpe_function_bits(DepthFunctionKind::StaticPlane, false), 3u + 142u);
+    EXPECT_EQ(gpe_function_bits(DepthFunctionKind::Translation, false), 4u + 160u);
+    EXPECT_EQ(gpe_function_bits(DepthFunctionKind::VertexMotion, false), 4u + 416u);
+    EXPECT_EQ(gpe_function_bits(DepthFunctionKind::Defocus8, true), 4u + 22u + 256u);
+    EXPECT_EQ(gpe_function_bits(DepthFunctionKind::Defocus6, false), 4u + 192u);
+    EXPECT_EQ(gpe_function_bits(DepthFunctionKind::MotionDefocus, false), 4u + 576u);
+    using K = DepthFunctionKind;
+    // 16x16x1 (256 samples), Paper III Table 3 rows:
+    //   mode 17 (1 vertex motion, c = 0, 1 line): 6 + 420 + 0 = 426 <= 512      -> 1
+    //   mode 16 (1 translation, c = 1, 1 line):   6 + 164 + 256 = 426           -> 1
+    //   mode 15 (2 static, c = 0, 1 line): 6 + 290 + 256 = 552 > 512            -> 1 (paper 2)
+    //   mode 12 (4 static, c = 0, 2 lines): 6 + 580 + 512 = 1098 > 1024; 3: 6 + 435 + 512 = 953 -> 3
+    //   mode 4 (10 static, c = 1, 4 lines): 7: 6 + 1015 + 768 = 1789; 8: 6 + 1160 + 1024 = 2190 -> 7
+    //   mode 5 (8 translation, c = 0, 4 lines): 8: 6 + 1312 + 768 = 2086 > 2048; 7: 1922 -> 7
+    //   mode 7 (3 vertex motion, c = 1, 4 lines): 3: 6 + 1260 + 512 = 1778; 4: 6 + 1680 + 768 > 2048 -> 3
+    //   mode 0 (29 static, c = 1, 8 lines): 23: 6 + 3335 + 1280 = 4621 > 4096; 20: 6 + 2900 + 1280 = 4186 > 4096;
+    //                                       19: 6 + 2755 + 1280 = 4041 -> 19
+    //   mode 2 (8 vertex motion, c = 0, 8 lines): 8: 6 + 3360 + 768 = 4134 > 4096; 7: 6 + 2940 + 768 = 3714 -> 7
+    EXPECT_EQ(gpe_capacity(256, 1, K::VertexMotion, false), 1u);
+    EXPECT_EQ(gpe_capacity(256, 1, K::VertexMotion, true), 0u);
+    EXPECT_EQ(gpe_capacity(256, 1, K::Translation, true), 1u);
+    EXPECT_EQ(gpe_capacity(256, 1, K::StaticPlane, false), 1u);
+    EXPECT_EQ(gpe_capacity(256, 2, K::StaticPlane, false), 3u);
+    EXPECT_EQ(gpe_capacity(256, 4, K::StaticPlane, true), 7u);
+    EXPECT_EQ(gpe_capacity(256, 4, K::Translation, false), 7u);
+    EXPECT_EQ(gpe_capacity(256, 4, K::VertexMotion, true), 3u);
+    EXPECT_EQ(gpe_capacity(256, 8, K::StaticPlane, true), 19u);
+    EXPECT_EQ(gpe_capacity(256, 8, K::VertexMotion, false), 7u);
+    // Table 4 (defocus, 8 coefficients): mode 5 (1, c = 1, 1 line): 6 + 260 + 256 = 522 > 512 -> 0;
+    // with Defocus6: 6 + 196 + 256 = 458 -> 1. Mode 1 (5, c = 1, 4 lines): 5: 6 + 1300 + 768 = 2074 > 2048;
+    // 4: 6 + 1040 + 768 = 1814 -> 4.
+    EXPECT_EQ(gpe_capacity(256, 1, K::Defocus8, true), 0u);
+    EXPECT_EQ(gpe_capacity(256, 1, K::Defocus8, false), 1u);
+    EXPECT_EQ(gpe_capacity(256, 1, K::Defocus6, true), 1u);
+    EXPECT_EQ(gpe_capacity(256, 4, K::Defocus8, true), 4u);
+    // 8x8x1 (64 samples): 1 line static c = 1: 2: 6 + 290 + 128 = 424; 3: 6 + 435 + 128 = 569 -> 2.
+    EXPECT_EQ(gpe_capacity(64, 1, K::StaticPlane, true), 2u);
+    // Line counts: Paper III's 1, 2, 3, 4, 8, always fewer than RAW.
+    EXPECT_TRUE(gpe_valid_lines(8, 16));
+    EXPECT_FALSE(gpe_valid_lines(5, 16));
+    EXPECT_FALSE(gpe_valid_lines(4, 4));
+    EXPECT_TRUE(gpe_valid_lines(3, 4));
+    GpeCodec g;
+    EXPECT_STREQ(g.mode_name(2), "gpe2");
+    EXPECT_TRUE(g.needs_functions());
+}
+
+TEST(FunctionCodecs, MakeCodecRegistersPlaneAndGpe) {
+    CodecOptions o;
+    o.name = "plane";
+    o.pe_max_planes = 2;
+    auto pe = make_codec(o);
+    ASSERT_TRUE(pe);
+    EXPECT_STREQ(pe->name(), "plane");
+    EXPECT_TRUE(pe->needs_functions());
+    auto gpe = make_codec("gpe");
+    ASSERT_TRUE(gpe);
+    EXPECT_STREQ(gpe->name(), "gpe");
+    // pe_max_planes = 2 at 8x8x1: three planes fail even though two lines hold 5.
+    Rig r({8, 8, 1, 1}, DepthFormat::Unorm24, 2);
+    std::vector<StoredFunction> fns;
+    for (int j = 0; j < 3; ++j) fns.push_back(static_plane(0.0f, 0.0f, 0.1f * (j + 1), 8.0f, 8.0f));
+    std::vector<uint8_t> idx(r.ctx.n);
+    for (uint32_t i = 0; i < r.ctx.n; ++i) idx[i] = uint8_t(i % 3);
+    RoundTripStats st;
+    round_trip(*pe, r, hand_tile(r, fns, idx), st, 0);
+}
+
+// --- Fuzzing the decoders -------------------------------------------------------
+
+namespace {
+void fuzz_decoder(TileCodec& codec, bool gpe) {
+    std::mt19937_64 rng(gpe ? 77 : 78);
+    std::vector<Rig*> rigs;
+    for (const Shape& sh : kShapes) rigs.push_back(new Rig(sh, kFormats[rigs.size() % 4], 11));
+    // Valid encodings to mutate.
+    std::vector<std::vector<uint8_t>> seeds;
+    std::vector<std::pair<int, uint32_t>> seed_info;  // rig, lines
+    for (size_t ri = 0; ri < rigs.size(); ++ri) {
+        Rig& r = *rigs[ri];
+        std::mt19937 trng(uint32_t(ri + 3));
+        for (int it = 0; it < 20; ++it) {
+            BruteTile bt = brute_force(r, random_scene(trng, r, 1 + it % 4, !gpe));
+            TileSamples in;
+            in.words = bt.words.data();
+            in.fns = &bt.fns;
+            std::vector<uint8_t> buf(r.ctx.raw_lines() * kLineBytes);
+            CompressResult cr = codec.compress(r.ctx, in, buf.data());
+            if (!cr.ok) continue;
+            buf.resize(cr.lines * kLineBytes);
+            seeds.push_back(buf);
+            seed_info.push_back({int(ri), cr.lines});
+        }
+    }
+    ASSERT_GT(seeds.size(), 20u);
+    int accepted = 0, accepted_mutated = 0;
+    std::vector<uint32_t> words(kMaxCodecTileSamples);
+    TileFunctions fns;
+    for (int it = 0; it < 200000; ++it) {
+        std::vector<uint8_t> buf;
+        uint32_t lines;
+        uint8_t mode;
+        Rig* r;
+        const bool mutate = it % 2 == 0;
+        if (mutate) {
+            size_t s = rng() % seeds.size();
+            r = rigs[seed_info[s].first];
+            buf = seeds[s];
+            lines = seed_info[s].second;
+            for (int f = 0, nf = 1 + int(rng() % 4); f < nf; ++f) buf[rng() % buf.size()] ^= uint8_t(1u << (rng() % 8));
+            mode = uint8_t(lines);
+            if (rng() % 16 == 0) mode = uint8_t(rng() % 17);
+            if (rng() % 16 == 0) lines = uint32_t(rng() % 17);
+            buf.resize(lines * kLineBytes);  // a shorter buffer: the decoder must not read past it
+        } else {
+            r = rigs[rng() % rigs.size()];
+            lines = uint32_t(rng() % 17);
+            mode = rng() % 4 ? uint8_t(lines) : uint8_t(rng() % 17);
+            buf.resize(lines * kLineBytes);
+            for (auto& b : buf) b = uint8_t(rng());
+            if (gpe && !buf.empty()) buf[0] = uint8_t((buf[0] & 0xe0) | (rng() % 4));  // few functions: some decode
+        }
+        // Exact-size heap buffer so ASan catches any read past in[lines * 64).
+        std::unique_ptr<uint8_t[]> exact(new uint8_t[buf.size() + (buf.empty() ? 1 : 0)]);
+        if (!buf.empty()) std::memcpy(exact.get(), buf.data(), buf.size());
+        TileSamples out;
+        out.words = words.data();
+        out.fns = &fns;
+        if (!codec.decompress(r->ctx, exact.get(), lines, mode, out)) continue;
+        ++accepted;
+        accepted_mutated += mutate;
+        ASSERT_EQ(mode, lines);
+        ASSERT_LT(lines, r->ctx.raw_lines());
+        for (uint32_t i = 0; i < r->ctx.n; ++i) {
+            if (fns.index[i] == kClearIndex) {
+                ASSERT_EQ(words[i], r->ctx.clear_word);
+            } else {
+                ASSERT_LT(fns.index[i], fns.fns.size());
+                ASSERT_EQ(words[i], fns.fns[fns.index[i]].word_at(r->sites[i], r->ctx));
+            }
+        }
+    }
+    std::printf("[fuzz] %s: %d of 200000 inputs decoded (%d mutated encodings)\n", codec.name(), accepted,
+                accepted_mutated);
+    EXPECT_GT(accepted_mutated, 1000);
+    for (Rig* r : rigs) delete r;
+}
+}  // namespace
+
+TEST(PlaneCodec, FuzzDecoderNeverCrashesAndDecodesConsistently) {
+    PlaneCodec pe(4);
+    fuzz_decoder(pe, false);
+}
+
+TEST(GpeCodec, FuzzDecoderNeverCrashesAndDecodesConsistently) {
+    GpeCodec gpe;
+    fuzz_decoder(gpe, true);
+}
