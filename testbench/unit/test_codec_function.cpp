@@ -743,3 +743,160 @@ TEST(GpeCodec, FuzzDecoderNeverCrashesAndDecodesConsistently) {
     GpeCodec gpe;
     fuzz_decoder(gpe, true);
 }
+
+// --- The documented bit layouts, read back field by field ------------------------
+
+namespace {
+// LSB-first reader over the compressed bytes, as docs/CODECS_FUNCTION.md draws them.
+struct DocBits {
+    const std::vector<uint8_t>& b;
+    size_t pos = 0;
+    uint32_t get(int w) {
+        uint32_t v = 0;
+        for (int j = 0; j < w; ++j, ++pos) v |= uint32_t((b[pos / 8] >> (pos % 8)) & 1u) << j;
+        return v;
+    }
+};
+void set_bits(std::vector<uint8_t>& b, size_t pos, int w, uint32_t v) {
+    for (int j = 0; j < w; ++j, ++pos) {
+        if ((v >> j) & 1u) b[pos / 8] |= uint8_t(1u << (pos % 8));
+        else b[pos / 8] &= uint8_t(~(1u << (pos % 8)));
+    }
+}
+uint32_t fbits(float f) {
+    uint32_t u;
+    std::memcpy(&u, &f, 4);
+    return u;
+}
+}  // namespace
+
+TEST(GpeCodec, LayoutIsTheDocumentedOneAndMalformedFieldsAreRejected) {
+    Rig r({16, 16, 1, 4}, DepthFormat::Float32, 9);
+    StoredFunction p = static_plane(1e-3f, -2e-3f, 0.4f, 20.5f, 17.00390625f);  // yr * 256 = 4353
+    StoredFunction t;
+    t.kind = t.fn.kind = DepthFunctionKind::Translation;
+    const float k[5] = {1e-3f, 2e-3f, -0.9f, -2.0f, 0.125f};
+    std::memcpy(t.fn.k, k, sizeof k);
+    t.origin_x = 16.0f;
+    t.origin_y = 24.0f;
+    std::vector<uint8_t> idx(r.ctx.n);
+    for (uint32_t i = 0; i < r.ctx.n; ++i) idx[i] = i % 3 == 2 ? kClearIndex : uint8_t(i % 3);
+    BruteTile bt = hand_tile(r, {p, t}, idx);
+    GpeCodec gpe;
+    TileSamples in;
+    in.words = bt.words.data();
+    in.fns = &bt.fns;
+    std::vector<uint8_t> buf(r.ctx.raw_lines() * kLineBytes);
+    CompressResult cr = gpe.compress(r.ctx, in, buf.data());
+    // 6 + 145 + (4 + 22 + 160) + 256 * 2 = 849 bits: 2 lines.
+    ASSERT_TRUE(cr.ok);
+    ASSERT_EQ(cr.lines, 2u);
+    buf.resize(cr.lines * kLineBytes);
+    DocBits d{buf};
+    EXPECT_EQ(d.get(5), 2u);  // F
+    EXPECT_EQ(d.get(1), 1u);  // c
+    EXPECT_EQ(d.get(3), 0u);  // kind: static plane
+    EXPECT_EQ(d.get(32), fbits(p.plane.A));
+    EXPECT_EQ(d.get(32), fbits(p.plane.B));
+    EXPECT_EQ(d.get(32), fbits(p.plane.C));
+    EXPECT_EQ(d.get(23), 20u * 256 + 128);
+    EXPECT_EQ(d.get(23), 4353u);
+    const size_t kind1 = d.pos;
+    EXPECT_EQ(d.get(3), 1u);   // translation
+    EXPECT_EQ(d.get(1), 1u);   // origin flag
+    EXPECT_EQ(d.get(11), 2u);  // 16 / 8
+    EXPECT_EQ(d.get(11), 3u);  // 24 / 8
+    for (float c : k) EXPECT_EQ(d.get(32), fbits(c));
+    const size_t index0 = d.pos;
+    EXPECT_EQ(index0, 6u + 145 + 186);
+    for (uint32_t i = 0; i < r.ctx.n; ++i) ASSERT_EQ(d.get(2), i % 3 == 2 ? 3u : i % 3) << i;
+    for (size_t pos = d.pos; pos < buf.size() * 8; ++pos) ASSERT_EQ((buf[pos / 8] >> (pos % 8)) & 1, 0) << pos;
+
+    std::vector<uint32_t> words(r.ctx.n);
+    TileFunctions fns;
+    TileSamples out;
+    out.words = words.data();
+    out.fns = &fns;
+    ASSERT_TRUE(gpe.decompress(r.ctx, buf.data(), 2, 2, out));
+    ASSERT_EQ(words, bt.words);
+    // Wrong mode or line count. (The same fields zero-padded to 3 lines would be a
+    // well-formed, if not minimal, gpe3 tile: modes are self-describing.)
+    for (auto ml : {std::make_pair(0, 2), std::make_pair(2, 3), std::make_pair(5, 5),
+                    std::make_pair(16, 16), std::make_pair(1, 2)}) {
+        std::vector<uint8_t> big(16 * kLineBytes);
+        std::memcpy(big.data(), buf.data(), buf.size());
+        EXPECT_FALSE(gpe.decompress(r.ctx, big.data(), uint32_t(ml.second), uint8_t(ml.first), out))
+            << ml.first << " " << ml.second;
+    }
+    // A kind of 6 or 7.
+    for (uint32_t bad : {6u, 7u}) {
+        std::vector<uint8_t> b = buf;
+        set_bits(b, kind1, 3, bad);
+        EXPECT_FALSE(gpe.decompress(r.ctx, b.data(), 2, 2, out));
+    }
+    // Index codes: with F = 2, c = 1 (ib = 2) code 3 is "cleared" and code 2 names no function.
+    {
+        std::vector<uint8_t> c3 = buf;
+        set_bits(c3, index0 + 2 * 7, 2, 3);  // sample 7 (a translation sample) -> cleared: valid
+        EXPECT_TRUE(gpe.decompress(r.ctx, c3.data(), 2, 2, out));
+        EXPECT_EQ(fns.index[7], kClearIndex);
+        EXPECT_EQ(words[7], r.ctx.clear_word);
+        set_bits(c3, index0 + 2 * 7, 2, 2);
+        EXPECT_FALSE(gpe.decompress(r.ctx, c3.data(), 2, 2, out));
+    }
+    // F = 0 with c = 0: nothing to decode to.
+    {
+        std::vector<uint8_t> b(kLineBytes, 0);
+        EXPECT_FALSE(gpe.decompress(r.ctx, b.data(), 1, 1, out));
+        set_bits(b, 5, 1, 1);  // F = 0, c = 1: an all-cleared tile
+        EXPECT_TRUE(gpe.decompress(r.ctx, b.data(), 1, 1, out));
+        EXPECT_EQ(words, std::vector<uint32_t>(r.ctx.n, r.ctx.clear_word));
+    }
+    // Descriptors need the frame globals.
+    TileContext no_globals = r.ctx;
+    no_globals.globals = nullptr;
+    EXPECT_FALSE(gpe.decompress(no_globals, buf.data(), 2, 2, out));
+}
+
+TEST(PlaneCodec, LayoutIsTheDocumentedOneAndMalformedFieldsAreRejected) {
+    Rig r({8, 8, 1, 1}, DepthFormat::Unorm24, 10);
+    std::vector<StoredFunction> fns = {static_plane(1e-3f, 0.0f, 0.3f, 8.0f, 9.5f),
+                                       static_plane(-1e-3f, 1e-3f, 0.6f, 12.25f, 3.0f)};
+    std::vector<uint8_t> idx(r.ctx.n);
+    for (uint32_t i = 0; i < r.ctx.n; ++i) idx[i] = i < 5 ? kClearIndex : uint8_t(i % 2);
+    BruteTile bt = hand_tile(r, fns, idx);
+    PlaneCodec pe(4);
+    TileSamples in;
+    in.words = bt.words.data();
+    in.fns = &bt.fns;
+    std::vector<uint8_t> buf(r.ctx.raw_lines() * kLineBytes);
+    CompressResult cr = pe.compress(r.ctx, in, buf.data());
+    ASSERT_TRUE(cr.ok);
+    ASSERT_EQ(cr.lines, 1u);  // pe1x2: 2 * 142 + 64 * 2 = 412 bits
+    buf.resize(kLineBytes);
+    DocBits d{buf};
+    for (const StoredFunction& f : fns) {
+        EXPECT_EQ(d.get(32), fbits(f.plane.A));
+        EXPECT_EQ(d.get(32), fbits(f.plane.B));
+        EXPECT_EQ(d.get(32), fbits(f.plane.C));
+        EXPECT_EQ(d.get(23), uint32_t(f.plane.xr * 256));
+        EXPECT_EQ(d.get(23), uint32_t(f.plane.yr * 256));
+    }
+    const size_t index0 = d.pos;
+    EXPECT_EQ(index0, 284u);
+    for (uint32_t i = 0; i < r.ctx.n; ++i) ASSERT_EQ(d.get(2), i < 5 ? 3u : i % 2) << i;
+    std::vector<uint32_t> words(r.ctx.n);
+    TileFunctions out_fns;
+    TileSamples out;
+    out.words = words.data();
+    out.fns = &out_fns;
+    ASSERT_TRUE(pe.decompress(r.ctx, buf.data(), 1, 1, out));
+    ASSERT_EQ(words, bt.words);
+    std::vector<uint8_t> b = buf;
+    set_bits(b, index0 + 2 * 9, 2, 2);  // code 2: no slot in a 2-plane mode
+    EXPECT_FALSE(pe.decompress(r.ctx, b.data(), 1, 1, out));
+    EXPECT_FALSE(pe.decompress(r.ctx, buf.data(), 2, 1, out));
+    EXPECT_FALSE(pe.decompress(r.ctx, buf.data(), 0, 0, out));
+    std::vector<uint8_t> big(4 * kLineBytes);
+    EXPECT_FALSE(pe.decompress(r.ctx, big.data(), 4, 4, out));  // 4 lines is RAW for 8x8x1
+}
