@@ -2,6 +2,7 @@
 
 #include <cstring>
 
+#include "codec_aham.h"
 #include "codec_depth_offset.h"
 
 namespace stochz {
@@ -45,6 +46,7 @@ std::unique_ptr<TileCodec> make_codec(const CodecOptions& opt) {
         if (opt.do_ref_bits != 16 && opt.do_ref_bits != 32) return nullptr;  // Paper I: 16; full precision: 32
         return std::make_unique<DepthOffsetCodec>(opt.do_ref_bits, opt.do_opportunistic);
     }
+    if (opt.name == "aham11") return std::make_unique<Aham11Codec>();
     return nullptr;
 }
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "rtl_models/codec.h"
+#include "rtl_models/codec_aham.h"
 #include "rtl_models/codec_depth_offset.h"
 #include "rtl_models/tile_sites.h"
 
@@ -485,4 +486,212 @@ TEST(DepthOffset, DecoderFuzz) {
             const uint32_t mm = DepthOffsetCodec::max_mode(t.ctx);
             fuzz_decoder(c, t, 100000, 99 + R, [&](uint32_t lines, uint8_t mode) { return mode >= 1 && mode <= mm && lines == mode; });
         }
+}
+
+// ============================ AHAM11 (Paper II) ============================
+
+namespace {
+
+// The codec's integer coordinates (docs/CODECS_SAMPLE.md): X, Y in 1/256
+// pixel from the tile's smallest site, T = round(2^20 t).
+struct IntSites {
+    std::vector<int64_t> X, Y, T;
+    explicit IntSites(const Tile& t) {
+        int64_t xo = INT64_MAX, yo = INT64_MAX;
+        for (const auto& s : t.sites) xo = std::min<int64_t>(xo, std::llround(s.x * 256.0)), yo = std::min<int64_t>(yo, std::llround(s.y * 256.0));
+        for (const auto& s : t.sites) {
+            X.push_back(std::llround(s.x * 256.0) - xo);
+            Y.push_back(std::llround(s.y * 256.0) - yo);
+            T.push_back(std::lround(double(s.t) * Aham11Codec::kTScale));
+        }
+    }
+};
+
+uint32_t eq6_lines(uint32_t ns, uint32_t k, uint32_t layers, uint32_t pred_bits) {
+    return (ns * k + ns * (layers - 1) + pred_bits + 511) / 512;
+}
+
+}  // namespace
+
+TEST(Aham11, Eq6AndResidualWidths) {
+    // Eq. 6 with the erratum-free terms: M = ns k, I = ns (nl - 1), P = sum p.
+    for (uint32_t ns : {64u, 256u})
+        for (uint32_t k = 1; k <= 32; ++k) {
+            EXPECT_EQ(Aham11Codec::lines_eq6(ns, k, 0, -1), eq6_lines(ns, k, 1, 128));
+            EXPECT_EQ(Aham11Codec::lines_eq6(ns, k, 2, -1), eq6_lines(ns, k, 1, 256));
+            EXPECT_EQ(Aham11Codec::lines_eq6(ns, k, 1, 2), eq6_lines(ns, k, 2, 384));
+            // the decoder's k = floor((512 N - ns (nl-1) - P) / ns) is at least the k Eq. 6 was given
+            const uint32_t N = Aham11Codec::lines_eq6(ns, k, 1, 2);
+            EXPECT_GE(Aham11Codec::residual_bits(ns, N, 1, 2), int(std::min(k, 32u)));
+        }
+    // Paper II §4: one layer, 64 samples, 1 line: k = (512 - 128) / 64 = 6; mode 2: (512 - 256) / 64 = 4.
+    EXPECT_EQ(Aham11Codec::residual_bits(64, 1, 0, -1), 6);
+    EXPECT_EQ(Aham11Codec::residual_bits(64, 1, 2, -1), 4);
+    // two layers, 256 samples, 8 lines: (4096 - 256 - 256) / 256 = 14
+    EXPECT_EQ(Aham11Codec::residual_bits(256, 8, 0, 1), 14);
+    EXPECT_EQ(Aham11Codec::residual_bits(64, 1, 2, 2), -1);  // predictors alone exceed the line
+    // Tile-table mode = Paper II's mode bits 1 | mode bits 2 << 2.
+    EXPECT_EQ(Aham11Codec::mode_of(0, -1), 1);
+    EXPECT_EQ(Aham11Codec::mode_of(2, -1), 3);
+    EXPECT_EQ(Aham11Codec::mode_of(0, 0), 5);
+    EXPECT_EQ(Aham11Codec::mode_of(2, 2), 15);
+    EXPECT_FALSE(Aham11Codec::valid_mode(4));  // mode bits 1 = 00: cleared tile / DO (composite)
+    Aham11Codec c;
+    EXPECT_STREQ(c.mode_name(Aham11Codec::mode_of(1, 2)), "aham12");
+}
+
+TEST(Aham11, HeaderLayoutIsPaperIIs) {
+    for (uint32_t ns : {64u, 256u}) {
+        Aham11Header h;
+        h.N = ns == 64 ? 3 : 15;
+        h.mode_bits1 = 2;
+        h.mode_bits2 = 3;
+        h.set_bounds(0x12345678u, 0x9abcdef0u, ns);
+        const uint64_t w = h.pack(ns);
+        const uint32_t nb = ns == 64 ? 2 : 4, zb = ns == 64 ? 29 : 28;
+        EXPECT_EQ(nb + 2 + 2 + 2 * zb, 64u);  // the table of §4 fills exactly 64 bits
+        EXPECT_EQ(w & ((1u << nb) - 1), h.N);
+        EXPECT_EQ((w >> nb) & 3, 2u);
+        EXPECT_EQ((w >> (nb + 2)) & 3, 3u);
+        EXPECT_EQ((w >> (nb + 4)) & ((1ull << zb) - 1), 0x12345678u >> (32 - zb));
+        EXPECT_EQ(w >> (nb + 4 + zb), 0x9abcdef0u >> (32 - zb));
+        const Aham11Header u = Aham11Header::unpack(w, ns);
+        EXPECT_EQ(u.pack(ns), w);
+        EXPECT_LE(u.zmin_key(ns), 0x12345678u);  // conservative both ways
+        EXPECT_GE(u.zmax_key(ns), 0x9abcdef0u);
+        EXPECT_LT(0x9abcdef0u - 0x12345678u + (1u << (32 - zb + 1)), u.zmax_key(ns) - u.zmin_key(ns) + (2u << (32 - zb)) + 1);
+    }
+}
+
+TEST(Aham11, ExactPredictorsCompressToHandComputedLines) {
+    // Keys built exactly from each predictor on the codec's integer sites:
+    // the fit recovers the coefficients, every residual is 0, so k = 1 (the
+    // clear code 1 reserved) and Eq. 6 gives N = ceil((ns + P) / 512):
+    //   one layer, P = 128: ns = 64 -> 1 line, ns = 256 -> 1 line (384 bits).
+    //   two layers, P = 256, index ns: ns = 64 -> 1 (384 bits), ns = 256 -> 2 (768 bits).
+    Aham11Codec c;
+    for (const Shape& s : kShapes) {
+        Tile t(DepthFormat::Unorm32, s);
+        IntSites is(t);
+        const uint32_t ns = t.ctx.n;
+        // A static plane 3X + 5Y: Patch(x,y) with d = 0 (a bilinear term would
+        // not be recovered exactly: midpoints of samples are not on the patch).
+        for (uint32_t i = 0; i < ns; ++i) t.words[i] = uint32_t(1000000 + 3 * is.X[i] + 5 * is.Y[i]);
+        CompressResult r = round_trip(c, t);
+        ASSERT_TRUE(r.ok);
+        EXPECT_EQ(r.lines, 1u);
+        EXPECT_STREQ(c.mode_name(r.mode), "aham0");
+        // Plane(x,y,t): 3X - 2Y + T (T = 2^20 t: 2^20 keys over the shutter):
+        // moving geometry that Patch(x,y) cannot follow.
+        for (uint32_t i = 0; i < ns; ++i) t.words[i] = uint32_t(50000000 + 3 * is.X[i] - 2 * is.Y[i] + is.T[i]);
+        r = round_trip(c, t);
+        ASSERT_TRUE(r.ok);
+        EXPECT_EQ(r.lines, 1u);
+        EXPECT_STREQ(c.mode_name(r.mode), "aham1");  // mode 2 fits too (same N) but comes later
+        // Two surfaces far apart in depth: left half of the pixels and the right half.
+        for (uint32_t i = 0; i < ns; ++i) {
+            const bool left = (i / s.n) % s.w < uint32_t(s.w / 2);
+            t.words[i] = left ? uint32_t(1000000 + 3 * is.X[i]) : uint32_t(3000000000u + 7 * is.Y[i]);
+        }
+        r = round_trip(c, t);
+        ASSERT_TRUE(r.ok);
+        EXPECT_EQ(r.lines, ns == 64 ? 1u : 2u);
+        EXPECT_STREQ(c.mode_name(r.mode), "aham00");
+        // Cleared samples cost nothing more: the clear code is 2^k - 1 = 1.
+        for (uint32_t i = 0; i < ns; i += 5) t.words[i] = t.ctx.clear_word;
+        r = round_trip(c, t);
+        ASSERT_TRUE(r.ok);
+        EXPECT_EQ(r.lines, ns == 64 ? 1u : 2u);
+        // All cleared: one layer, k = 1, every code the clear code.
+        std::fill(t.words.begin(), t.words.end(), t.ctx.clear_word);
+        r = round_trip(c, t);
+        ASSERT_TRUE(r.ok);
+        EXPECT_EQ(r.lines, eq6_lines(ns, 1, 1, 128));
+    }
+}
+
+TEST(Aham11, SmoothPlanesAndMotionCompress) {
+    // Real planes in depth evaluated in fp32 at the sites (as the rasterizer):
+    // in unorm24 the predictor misses by a few keys (word rounding, fixed-point
+    // slopes), so k <= 3 -> 64 samples: 1 line (k <= 6 fits), 256: <= 2 lines.
+    Aham11Codec c;
+    for (const Shape& s : kShapes) {
+        Tile t(DepthFormat::Unorm24, s);
+        fill_plane(t, 0.4f, 0x1p-9f, -0x1p-10f);
+        CompressResult r = round_trip(c, t);
+        ASSERT_TRUE(r.ok);
+        EXPECT_LE(r.lines, t.ctx.n == 64 ? 1u : 2u) << s.w << "x" << s.h << "x" << s.n;
+        // DO needs more for the same plane: its spread is ~2^15 keys.
+        DepthOffsetCodec d(32);
+        CompressResult rd = round_trip(d, t);
+        EXPECT_TRUE(!rd.ok || rd.lines > r.lines);
+        // A translating plane: z(x, y, t) = C + A (x - v t) + B y is linear in t.
+        for (uint32_t i = 0; i < t.ctx.n; ++i) {
+            const float x = t.sites[i].x - std::floor(t.sites[0].x), y = t.sites[i].y - std::floor(t.sites[0].y);
+            t.words[i] = encode_depth(t.ctx.format, 0.3f + 0x1p-9f * (x - 3.0f * t.sites[i].t) + 0x1p-11f * y);
+        }
+        r = round_trip(c, t);
+        ASSERT_TRUE(r.ok);
+        EXPECT_LE(r.lines, t.ctx.n == 64 ? 1u : 2u);
+        EXPECT_NE(r.mode, Aham11Codec::mode_of(0, -1));  // t matters: not Patch(x,y)
+    }
+    // Every format: a plane inside one binade of the float formats.
+    for (DepthFormat f : kFormats)
+        for (const Shape& s : kShapes) {
+            Tile t(f, s);
+            fill_plane(t, 0.75f, 0x1p-12f, 0x1p-13f);
+            CompressResult r = round_trip(c, t);
+            EXPECT_TRUE(r.ok) << format_name(f);
+        }
+}
+
+TEST(Aham11, RandomAndAdversarialTilesLossless) {
+    std::mt19937_64 rng(21);
+    Aham11Codec c;
+    for (const Shape& s : kShapes)
+        for (DepthFormat f : kFormats) {
+            Tile t(f, s);
+            int ok = 0;
+            for (int it = 0; it < 150; ++it) {
+                fill_random(t, rng);
+                ok += round_trip(c, t).ok;
+            }
+            EXPECT_GT(ok, 10);
+            // max key range, two values: two constant layers
+            for (uint32_t i = 0; i < t.ctx.n; ++i) t.words[i] = word_of_key(f, i & 1 ? max_key(f) - 1 : min_key(f));
+            CompressResult r = round_trip(c, t);
+            ASSERT_TRUE(r.ok);
+            EXPECT_EQ(r.lines, eq6_lines(t.ctx.n, 1, 2, 256));
+            // one sample
+            std::fill(t.words.begin(), t.words.end(), t.ctx.clear_word);
+            t.words[t.ctx.n - 1] = word_of_key(f, max_key(f) - 1);
+            r = round_trip(c, t);
+            ASSERT_TRUE(r.ok);
+            EXPECT_EQ(r.lines, eq6_lines(t.ctx.n, 1, 1, 128));
+            // float extremes
+            if (f == DepthFormat::Float32 || f == DepthFormat::Float32Complementary) {
+                const float vals[] = {0.0f, std::numeric_limits<float>::denorm_min(), std::numeric_limits<float>::min(),
+                                      0.5f, std::nextafter(1.0f, 0.0f), 1.0f};
+                for (int k = 0; k < 30; ++k) {
+                    for (auto& w : t.words) w = encode_depth(f, vals[rng() % 6]);
+                    round_trip(c, t);
+                }
+            }
+        }
+    // No sites: AHAM11 cannot predict; it declines instead of guessing.
+    Tile t(DepthFormat::Unorm24, kShapes[0]);
+    t.ctx.sites = nullptr;
+    EXPECT_FALSE(round_trip(c, t).ok);
+}
+
+TEST(Aham11, DecoderFuzz) {
+    for (const Shape& s : {kShapes[1], kShapes[2]}) {
+        Aham11Codec c;
+        Tile t(DepthFormat::Float32, s);
+        const uint32_t raw = t.ctx.raw_lines();
+        fuzz_decoder(c, t, 120000, 5 + s.n, [&](uint32_t lines, uint8_t mode) {
+            if (!Aham11Codec::valid_mode(mode) || lines >= raw) return false;
+            return Aham11Codec::residual_bits(t.ctx.n, lines, (mode & 3) - 1, (mode >> 2) - 1) >= 1;
+        });
+    }
 }
