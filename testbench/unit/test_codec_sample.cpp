@@ -13,6 +13,7 @@
 
 #include "rtl_models/codec.h"
 #include "rtl_models/codec_aham.h"
+#include "rtl_models/codec_composite.h"
 #include "rtl_models/codec_depth_offset.h"
 #include "rtl_models/tile_sites.h"
 
@@ -692,6 +693,171 @@ TEST(Aham11, DecoderFuzz) {
         fuzz_decoder(c, t, 120000, 5 + s.n, [&](uint32_t lines, uint8_t mode) {
             if (!Aham11Codec::valid_mode(mode) || lines >= raw) return false;
             return Aham11Codec::residual_bits(t.ctx.n, lines, (mode & 3) - 1, (mode >> 2) - 1) >= 1;
+        });
+    }
+}
+
+// ============================ composite ============================
+
+namespace {
+
+// A stand-in function codec: compresses to one line only when given functions
+// (checks the composite forwards needs_functions and skips it without fns).
+class FakeFunctionCodec : public TileCodec {
+public:
+    const char* name() const override { return "fake_fn"; }
+    bool needs_functions() const override { return true; }
+    CompressResult compress(const TileContext& ctx, TileSamples& in, uint8_t* out) override {
+        CompressResult r;
+        if (!in.fns) return r;  // fails cleanly
+        ++calls;
+        std::memset(out, 0x42, kLineBytes);
+        r.ok = ctx.raw_lines() > 1;
+        r.mode = 1;
+        r.lines = 1;
+        return r;
+    }
+    bool decompress(const TileContext& ctx, const uint8_t* in, uint32_t lines, uint8_t mode, TileSamples& out) override {
+        if (mode != 1 || lines != 1 || !out.fns || in[0] != 0x42) return false;
+        for (uint32_t i = 0; i < ctx.n; ++i) out.words[i] = ctx.clear_word;
+        return true;
+    }
+    int calls = 0;
+};
+
+}  // namespace
+
+TEST(Composite, Aham11DoModeTableIsPaperIIs) {
+    auto c = make_codec("aham11_do");
+    ASSERT_TRUE(c);
+    auto* cc = static_cast<CompositeCodec*>(c.get());
+    EXPECT_STREQ(cc->name(), "aham11_do");
+    EXPECT_FALSE(cc->needs_functions());
+    for (uint8_t m = 1; m < 16; ++m) {
+        const auto& s = cc->slot(m);
+        if (m == 4) {
+            EXPECT_EQ(s.member, 1);  // depth offset, line-indexed
+            EXPECT_EQ(s.member_mode, 0);
+        } else if (Aham11Codec::valid_mode(m)) {
+            EXPECT_EQ(s.member, 0);
+            EXPECT_EQ(s.member_mode, m);  // AHAM11's mode bits unchanged
+        } else {
+            EXPECT_EQ(s.member, -1);  // 8 and 12: mode bits 1 = 00, unused
+        }
+    }
+}
+
+TEST(Composite, KeepsTheFewestLinesLosslessly) {
+    std::mt19937_64 rng(31);
+    for (const Shape& s : kShapes)
+        for (DepthFormat f : kFormats) {
+            auto c = make_codec("aham11_do");
+            Aham11Codec a;
+            DepthOffsetCodec d(16);
+            Tile t(f, s);
+            int from_do = 0, from_aham = 0;
+            for (int it = 0; it < 120; ++it) {
+                if (it % 3 == 0) fill_random(t, rng);
+                else fill_plane(t, 0.25f + 0.5f * float(rng() % 1000) / 1000, std::ldexp(1.0f, -int(6 + rng() % 14)),
+                                std::ldexp(1.0f, -int(6 + rng() % 14)));
+                const CompressResult ra = round_trip(a, t), rd = round_trip(d, t), rc = round_trip(*c, t);
+                const uint32_t la = ra.ok ? ra.lines : 99, ld = rd.ok ? rd.lines : 99;
+                ASSERT_EQ(rc.ok ? rc.lines : 99u, std::min(la, ld));
+                if (rc.ok) {
+                    if (la <= ld) {  // ties go to the first member
+                        EXPECT_NE(rc.mode, 4);
+                        EXPECT_EQ(rc.mode, ra.mode);
+                        ++from_aham;
+                    } else {
+                        EXPECT_EQ(rc.mode, 4);
+                        EXPECT_STREQ(c->mode_name(rc.mode), d.mode_name(rd.mode));
+                        ++from_do;
+                    }
+                }
+            }
+            EXPECT_GT(from_aham, 0);
+        }
+}
+
+TEST(Composite, MemberBudgetsAndFunctionMembers) {
+    // Paper I's combined codec shape: a function codec at 25%, depth offset at 50%.
+    std::vector<CompositeMember> ms;
+    auto fake = std::make_unique<FakeFunctionCodec>();
+    FakeFunctionCodec* fp = fake.get();
+    ms.push_back(CompositeMember::with_modes(std::move(fake), {1}, 31, 25));
+    ms.push_back(CompositeMember::by_lines(std::make_unique<DepthOffsetCodec>(32), 31, 50));
+    CompositeCodec c("combined_test", std::move(ms));
+    EXPECT_TRUE(c.needs_functions());
+    EXPECT_EQ(c.slot(1).member, 0);
+    EXPECT_EQ(c.slot(2).member, 1);
+    Tile t(DepthFormat::Unorm24, kShapes[0]);
+    DepthOffsetCodec d(32);
+    // do6 (1 line) and do14 (2 lines) count; do22 (3 lines = 75%) does not.
+    for (float A : {0x1p-22f, 0x1p-14f, 0x1p-8f}) {
+        fill_plane(t, 0.5f, A, 0.0f);
+        const CompressResult rd = round_trip(d, t);
+        const CompressResult rc = round_trip(c, t);  // no functions: the function member is skipped
+        EXPECT_EQ(fp->calls, 0);
+        if (rd.lines <= 2) {
+            ASSERT_TRUE(rc.ok);
+            EXPECT_EQ(rc.lines, rd.lines);
+            EXPECT_EQ(rc.mode, 2);
+        } else {
+            EXPECT_FALSE(rc.ok);
+        }
+    }
+    // The depth offset slot rejects a 3-line tile (over its budget) even if it would decode.
+    std::vector<uint8_t> buf(256);
+    TileSamples in, o;
+    in.words = t.words.data();
+    std::vector<uint32_t> out(t.ctx.n);
+    o.words = out.data();
+    const CompressResult r3 = d.compress(t.ctx, in, buf.data());
+    ASSERT_EQ(r3.lines, 3u);
+    EXPECT_TRUE(d.decompress(t.ctx, buf.data(), 3, 3, o));
+    EXPECT_FALSE(c.decompress(t.ctx, buf.data(), 3, 2, o));
+    // With functions the function member wins at one line.
+    TileFunctions fns;
+    in.fns = &fns;
+    const CompressResult rf = c.compress(t.ctx, in, buf.data());
+    EXPECT_EQ(fp->calls, 1);
+    ASSERT_TRUE(rf.ok);
+    EXPECT_EQ(rf.mode, 1);
+    o.fns = &fns;
+    EXPECT_TRUE(c.decompress(t.ctx, buf.data(), rf.lines, rf.mode, o));
+    EXPECT_EQ(c.wins(0), 1u);
+}
+
+TEST(Composite, RejectsBadModeTables) {
+    auto build = [](std::vector<uint8_t> modes, std::vector<uint8_t> cms, uint8_t do_mode) {
+        std::vector<CompositeMember> ms;
+        CompositeMember a = CompositeMember::with_modes(std::make_unique<Aham11Codec>(), std::move(modes));
+        a.composite_modes = std::move(cms);
+        ms.push_back(std::move(a));
+        CompositeMember d = CompositeMember::by_lines(std::make_unique<DepthOffsetCodec>());
+        d.line_indexed_mode = do_mode;
+        ms.push_back(std::move(d));
+        return CompositeCodec("t", std::move(ms));
+    };
+    EXPECT_NO_THROW(build({1, 2, 3}, {}, 0));
+    EXPECT_THROW(build({1, 2, 3}, {4, 5, 6}, 4), std::invalid_argument);  // mode 4 twice
+    std::vector<uint8_t> fifteen;
+    for (uint8_t m = 1; m < 16; ++m) fifteen.push_back(m);
+    EXPECT_THROW(build(fifteen, {}, 0), std::invalid_argument);  // 16 modes
+    EXPECT_THROW(build({0}, {}, 0), std::invalid_argument);
+    EXPECT_THROW(build({1, 2}, {3}, 0), std::invalid_argument);
+}
+
+TEST(Composite, DecoderFuzz) {
+    for (const Shape& s : {kShapes[0], kShapes[2]}) {
+        auto c = make_codec("aham11_do");
+        Tile t(DepthFormat::Unorm24, s);
+        const uint32_t raw = t.ctx.raw_lines();
+        fuzz_decoder(*c, t, 110000, 77 + s.n, [&](uint32_t lines, uint8_t mode) {
+            if (lines >= raw) return false;
+            if (mode == 4) return lines <= DepthOffsetCodec::max_mode(t.ctx);
+            return Aham11Codec::valid_mode(mode) &&
+                   Aham11Codec::residual_bits(t.ctx.n, lines, (mode & 3) - 1, (mode >> 2) - 1) >= 1;
         });
     }
 }
