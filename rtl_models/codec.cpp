@@ -2,6 +2,9 @@
 
 #include <cstring>
 
+#include "codec_aham.h"
+#include "codec_composite.h"
+#include "codec_depth_offset.h"
 #include "codec_function.h"
 
 namespace stochz {
@@ -43,6 +46,29 @@ std::unique_ptr<TileCodec> make_codec(const CodecOptions& opt) {
     if (opt.name == "raw") return std::make_unique<RawCodec>();
     if (opt.name == "plane") return std::make_unique<PlaneCodec>(opt.pe_max_planes);
     if (opt.name == "gpe") return std::make_unique<GpeCodec>();
+    if (opt.name == "combined") {
+        // Paper I's combined codec: plane encoding at <= 25% of the raw tile,
+        // depth offset at <= 50% (composite modes 1 and 2; docs/CODECS_SAMPLE.md).
+        if (opt.do_ref_bits != 16 && opt.do_ref_bits != 32) return nullptr;
+        std::vector<CompositeMember> ms;
+        CompositeMember pe = CompositeMember::by_lines(std::make_unique<PlaneCodec>(opt.pe_max_planes), 31, 25);
+        pe.line_indexed_mode = 1;
+        ms.push_back(std::move(pe));
+        CompositeMember dm = CompositeMember::by_lines(
+            std::make_unique<DepthOffsetCodec>(opt.do_ref_bits, opt.do_opportunistic), 31, 50);
+        dm.line_indexed_mode = 2;
+        ms.push_back(std::move(dm));
+        return std::make_unique<CompositeCodec>("combined", std::move(ms));
+    }
+    if (opt.name == "depth_offset") {
+        if (opt.do_ref_bits != 16 && opt.do_ref_bits != 32) return nullptr;  // Paper I: 16; full precision: 32
+        return std::make_unique<DepthOffsetCodec>(opt.do_ref_bits, opt.do_opportunistic);
+    }
+    if (opt.name == "aham11") return std::make_unique<Aham11Codec>();
+    if (opt.name == "aham11_do") {
+        if (opt.do_ref_bits != 16 && opt.do_ref_bits != 32) return nullptr;
+        return make_aham11_do(opt.do_ref_bits, opt.do_opportunistic);
+    }
     return nullptr;
 }
 
