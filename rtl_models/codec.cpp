@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "codec_aham.h"
+#include "codec_anchor.h"
 #include "codec_composite.h"
 #include "codec_depth_offset.h"
 
@@ -48,6 +49,7 @@ std::unique_ptr<TileCodec> make_codec(const CodecOptions& opt) {
         return std::make_unique<DepthOffsetCodec>(opt.do_ref_bits, opt.do_opportunistic);
     }
     if (opt.name == "aham11") return std::make_unique<Aham11Codec>();
+    if (opt.name == "anchor") return std::make_unique<AnchorCodec>();
     if (opt.name == "aham11_do") {
         if (opt.do_ref_bits != 16 && opt.do_ref_bits != 32) return nullptr;
         return make_aham11_do(opt.do_ref_bits, opt.do_opportunistic);

@@ -13,6 +13,7 @@
 
 #include "rtl_models/codec.h"
 #include "rtl_models/codec_aham.h"
+#include "rtl_models/codec_anchor.h"
 #include "rtl_models/codec_composite.h"
 #include "rtl_models/codec_depth_offset.h"
 #include "rtl_models/tile_sites.h"
@@ -859,5 +860,98 @@ TEST(Composite, DecoderFuzz) {
             return Aham11Codec::valid_mode(mode) &&
                    Aham11Codec::residual_bits(t.ctx.n, lines, (mode & 3) - 1, (mode >> 2) - 1) >= 1;
         });
+    }
+}
+
+// ============================ anchor encoding ============================
+
+TEST(Anchor, ResidualWidths) {
+    // one plane = anchor index + 96 bits; 64 samples, 1 line: (512 - 1 - 102) / 64 = 6
+    EXPECT_EQ(AnchorCodec::plane_bits(64), 102u);
+    EXPECT_EQ(AnchorCodec::residual_bits(64, 1, 1), 6);
+    EXPECT_EQ(AnchorCodec::residual_bits(64, 1, 2), 3);   // (512 - 1 - 204 - 64) / 64
+    EXPECT_EQ(AnchorCodec::residual_bits(256, 1, 1), 1);  // (512 - 1 - 104) / 256
+    EXPECT_EQ(AnchorCodec::residual_bits(256, 1, 2), -1);
+    EXPECT_EQ(AnchorCodec::residual_bits(256, 2, 2), 2);  // (1024 - 1 - 208 - 256) / 256
+    EXPECT_EQ(AnchorCodec::residual_bits(256, 15, 1), 29);
+    auto c = make_codec("anchor");
+    ASSERT_TRUE(c);
+    EXPECT_STREQ(c->name(), "anchor");
+}
+
+TEST(Anchor, PlanesCompressToHandComputedLines) {
+    AnchorCodec c;
+    for (const Shape& s : kShapes) {
+        Tile t(DepthFormat::Unorm32, s);
+        const uint32_t ns = t.ctx.n;
+        // Keys exactly linear on the 1/256 grid (3 per x step, 5 per y step):
+        // the deltas to the neighbours (256 steps away) are exact, e = 0, k = 1:
+        // one line at 64 and at 256 samples (k = 6 and 1 available).
+        auto X = [&](uint32_t i) { return int64_t(std::llround(t.sites[i].x * 256.0)); };
+        auto Y = [&](uint32_t i) { return int64_t(std::llround(t.sites[i].y * 256.0)); };
+        for (uint32_t i = 0; i < ns; ++i) t.words[i] = uint32_t(1000000 + 3 * X(i) + 5 * Y(i));
+        CompressResult r = round_trip(c, t);
+        ASSERT_TRUE(r.ok);
+        EXPECT_EQ(r.lines, 1u);
+        // Two surfaces (left / right half of the pixels): two planes, e = 0,
+        // k = 1: 64 samples: 1 line (3 bits left), 256: 2 lines (2 bits).
+        for (uint32_t i = 0; i < ns; ++i) {
+            const bool left = (i / s.n) % s.w < uint32_t(s.w / 2);
+            t.words[i] = left ? uint32_t(1000000 + 3 * X(i)) : uint32_t(3000000000u + 7 * Y(i));
+        }
+        r = round_trip(c, t);
+        ASSERT_TRUE(r.ok);
+        EXPECT_EQ(r.lines, ns == 64 ? 1u : 2u);
+        // Real fp32 planes in unorm24: a few keys of error.
+        Tile u(DepthFormat::Unorm24, s);
+        fill_plane(u, 0.4f, 0x1p-9f, -0x1p-10f);
+        r = round_trip(c, u);
+        ASSERT_TRUE(r.ok);
+        EXPECT_LE(r.lines, ns == 64 ? 1u : 2u);
+        // Without sites the pixel centres are used: a 1-slot plane is still linear.
+        if (s.n == 1) {
+            u.ctx.sites = nullptr;
+            r = round_trip(c, u);
+            ASSERT_TRUE(r.ok);
+            EXPECT_LE(r.lines, ns == 64 ? 1u : 2u);
+        }
+    }
+}
+
+TEST(Anchor, RandomAdversarialAndFloatTilesLossless) {
+    std::mt19937_64 rng(41);
+    AnchorCodec c;
+    const float vals[] = {0.0f, std::numeric_limits<float>::denorm_min(), std::numeric_limits<float>::min(), 0.5f,
+                          std::nextafter(1.0f, 0.0f), 1.0f};
+    for (const Shape& s : kShapes)
+        for (DepthFormat f : kFormats) {
+            Tile t(f, s);
+            int ok = 0;
+            for (int it = 0; it < 150; ++it) {
+                fill_random(t, rng);
+                ok += round_trip(c, t).ok;
+            }
+            EXPECT_GT(ok, 10);
+            std::fill(t.words.begin(), t.words.end(), t.ctx.clear_word);
+            CompressResult r = round_trip(c, t);
+            ASSERT_TRUE(r.ok);
+            EXPECT_EQ(r.lines, 1u);  // all cleared
+            t.words[3] = word_of_key(f, max_key(f) - 1);
+            EXPECT_EQ(round_trip(c, t).lines, 1u);  // one sample
+            for (uint32_t i = 0; i < t.ctx.n; ++i) t.words[i] = word_of_key(f, i & 1 ? max_key(f) - 1 : min_key(f));
+            round_trip(c, t);
+            for (int k = 0; k < 20; ++k) {
+                for (auto& w : t.words) w = encode_depth(f, vals[rng() % 6]);
+                round_trip(c, t);
+            }
+        }
+}
+
+TEST(Anchor, DecoderFuzz) {
+    for (const Shape& s : {kShapes[0], kShapes[2]}) {
+        AnchorCodec c;
+        Tile t(DepthFormat::Unorm16, s);
+        const uint32_t mm = AnchorCodec::max_mode(t.ctx);
+        fuzz_decoder(c, t, 110000, 3 + s.n, [&](uint32_t lines, uint8_t mode) { return mode >= 1 && mode <= mm && lines == mode; });
     }
 }
