@@ -900,3 +900,77 @@ TEST(PlaneCodec, LayoutIsTheDocumentedOneAndMalformedFieldsAreRejected) {
     std::vector<uint8_t> big(4 * kLineBytes);
     EXPECT_FALSE(pe.decompress(r.ctx, big.data(), 4, 4, out));  // 4 lines is RAW for 8x8x1
 }
+
+// --- Incremental use, as the depth unit keeps a tile -------------------------------
+//
+// Triangle by triangle: decode the tile (words + functions), append the new
+// triangle's function, depth-test against the decoded words, point the index
+// of passing samples at it, compress again. After every triangle the decoded
+// tile must equal a from-scratch brute-force render of all triangles so far,
+// and the function list must hold only functions some sample still uses
+// (Paper III: a function is dropped once all its samples are overwritten).
+TEST(FunctionCodecs, IncrementalUpdatesMatchBruteForceAfterEveryTriangle) {
+    for (int use_gpe = 0; use_gpe < 2; ++use_gpe)
+        for (const Shape& sh : {Shape{8, 8, 1, 1}, Shape{16, 16, 1, 4}, Shape{8, 8, 4, 16}}) {
+            Rig r(sh, DepthFormat::Unorm24, 21);
+            PlaneCodec pe(4);
+            GpeCodec gpe;
+            TileCodec& codec = use_gpe ? static_cast<TileCodec&>(gpe) : pe;
+            std::mt19937 rng(uint32_t(sh.tile_w * 10 + use_gpe));
+            const uint32_t n = r.ctx.n;
+            std::vector<uint32_t> words(n, r.ctx.clear_word);
+            TileFunctions tf;
+            std::memset(tf.index, kClearIndex, sizeof tf.index);
+            std::vector<uint8_t> buf(r.ctx.raw_lines() * kLineBytes);
+            std::vector<ClipTriangle> tris;
+            int compressed = 0, drops = 0;
+            for (int k = 0; k < 24; ++k) {
+                ClipTriangle tri = random_triangle(rng, r, use_gpe ? Motion(rng() % 5) : Motion::Static);
+                tris.push_back(tri);
+                TriangleSetup s;
+                TileCoverage cov;
+                if (setup_triangle(tri, r.geo, r.fmt, s, &r.g) != SetupResult::Ok ||
+                    !rasterize_tile(s, r.pat, r.geo, r.fmt, r.tx, r.ty, cov, r.group))
+                    continue;
+                StoredFunction f;
+                if (s.stochastic) {
+                    f.kind = s.fn.kind;
+                    f.fn = s.fn;
+                } else {
+                    f.plane = s.plane;
+                }
+                const size_t before = tf.fns.size();
+                tf.fns.push_back(f);  // one more than the format may hold
+                for (uint32_t i = 0; i < n; ++i) {
+                    if (!cov.mask.test(int(i))) continue;
+                    const int pix = int(i) / r.geo.n(), slot = int(i) % r.geo.n();
+                    const int px = r.tx * r.geo.tile_w + pix % r.geo.tile_w, py = r.ty * r.geo.tile_h + pix / r.geo.tile_w;
+                    const uint32_t w = triangle_sample_word(s, r.pat, r.fmt, px, py, r.geo.member(r.group, slot));
+                    if (depth_key(r.fmt, w) < depth_key(r.fmt, words[i])) {
+                        words[i] = w;
+                        tf.index[i] = uint8_t(before);
+                    }
+                }
+                TileSamples in;
+                in.words = words.data();
+                in.fns = &tf;
+                CompressResult cr = codec.compress(r.ctx, in, buf.data());
+                if (tf.fns.size() < before + 1) ++drops;
+                if (cr.ok) {
+                    ++compressed;
+                    TileSamples out;
+                    out.words = words.data();
+                    out.fns = &tf;
+                    ASSERT_TRUE(codec.decompress(r.ctx, buf.data(), cr.lines, cr.mode, out));
+                }
+                BruteTile ref = brute_force(r, tris);
+                ASSERT_EQ(words, ref.words) << "after triangle " << k;
+                std::vector<bool> used(tf.fns.size());
+                for (uint32_t i = 0; i < n; ++i)
+                    if (tf.index[i] != kClearIndex) used[tf.index[i]] = true;
+                for (size_t j = 0; j < used.size(); ++j) ASSERT_TRUE(used[j]) << "function " << j << " kept unused";
+            }
+            EXPECT_GT(compressed, 0);
+            EXPECT_GT(drops, 0);  // some function was deleted along the way
+        }
+}
