@@ -16,8 +16,15 @@ public:
     // nothing) if it does not fit.
     bool put(uint32_t v, uint32_t bits) {
         if (pos_ + bits > cap_bits_) return false;
-        for (uint32_t i = 0; i < bits; ++i, ++pos_)
-            if ((v >> i) & 1u) buf_[pos_ >> 3] |= uint8_t(1u << (pos_ & 7));
+        if (bits < 32) v &= (1u << bits) - 1u;
+        // A byte-sized chunk at a time: the bits left in the current byte.
+        while (bits) {
+            const uint32_t off = uint32_t(pos_ & 7), take = bits < 8 - off ? bits : 8 - off;
+            buf_[pos_ >> 3] |= uint8_t((v & ((1u << take) - 1u)) << off);
+            v >>= take;
+            bits -= take;
+            pos_ += take;
+        }
         return true;
     }
     uint64_t bits_written() const { return pos_; }
@@ -38,8 +45,13 @@ public:
             pos_ = cap_bits_;
             return 0;
         }
-        uint32_t v = 0;
-        for (uint32_t i = 0; i < bits; ++i, ++pos_) v |= uint32_t((buf_[pos_ >> 3] >> (pos_ & 7)) & 1u) << i;
+        uint32_t v = 0, got = 0;
+        while (got < bits) {
+            const uint32_t off = uint32_t(pos_ & 7), left = bits - got, take = left < 8 - off ? left : 8 - off;
+            v |= uint32_t((buf_[pos_ >> 3] >> off) & ((1u << take) - 1u)) << got;
+            got += take;
+            pos_ += take;
+        }
         return v;
     }
     bool overrun() const { return overrun_; }

@@ -96,3 +96,39 @@ TEST(Hash, Fnv1a64KnownValues) {
     h.update("a", 1);
     EXPECT_EQ(h.hex(), "fnv1a64:af63dc4c8601ec8c");  // published FNV-1a test vector
 }
+
+#include "rtl_models/bit_io.h"
+
+namespace stochz {
+namespace {
+
+// bit_io against a plain one-bit-at-a-time model of the documented order
+// (bit k of the stream is bit k % 8 of byte k / 8).
+TEST(BitIo, MatchesABitByBitModelAndReportsOverrun) {
+    std::mt19937 rng(5);
+    for (int trial = 0; trial < 200; ++trial) {
+        std::vector<uint8_t> buf(64), model(64, 0);
+        BitWriter w(buf.data(), 64);
+        std::vector<std::pair<uint32_t, uint32_t>> fields;
+        uint64_t pos = 0;
+        for (;;) {
+            uint32_t bits = rng() % 33, v = rng();
+            if (!w.put(v, bits)) {
+                EXPECT_GT(pos + bits, 512u);
+                break;
+            }
+            for (uint32_t i = 0; i < bits; ++i, ++pos)
+                if ((v >> i) & 1u) model[pos / 8] |= uint8_t(1u << (pos % 8));
+            fields.push_back({bits == 32 ? v : v & ((1u << bits) - 1u), bits});
+        }
+        EXPECT_EQ(buf, model);
+        BitReader r(buf.data(), 64);
+        for (auto& f : fields) EXPECT_EQ(r.get(f.second), f.first);
+        EXPECT_FALSE(r.overrun());
+        r.get(uint32_t(512 - r.bits_read()) + 1);
+        EXPECT_TRUE(r.overrun());
+    }
+}
+
+}  // namespace
+}  // namespace stochz
