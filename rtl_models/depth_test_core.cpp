@@ -4,7 +4,7 @@ namespace stochz {
 
 DepthTestResult depth_test_tile(const TriangleSetup& s, const TileCoverage& cov,
                                 const SamplePattern& pat, const TileGeometry& geo, DepthFormat fmt,
-                                bool skip_compare, uint32_t* words) {
+                                bool skip_compare, uint32_t* words, const uint32_t* shaded_words) {
     DepthTestResult r;
     const int spp = geo.n();
     const uint8_t* mem = &geo.members[cov.group * spp];
@@ -19,7 +19,7 @@ DepthTestResult depth_test_tile(const TriangleSetup& s, const TileCoverage& cov,
             int idx = wi * 64 + b;
             int pix = idx / spp, i = mem[idx % spp];
             int px = tx0 + pix % geo.tile_w, py = ty0 + pix / geo.tile_w;
-            uint32_t w = triangle_sample_word(s, pat, fmt, px, py, i);
+            uint32_t w = shaded_words ? shaded_words[idx] : triangle_sample_word(s, pat, fmt, px, py, i);
             ++r.tested;
             bool pass = skip_compare || depth_compare(f, depth_key(fmt, w), depth_key(fmt, words[idx]));
             if (pass) {

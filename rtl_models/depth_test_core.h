@@ -14,8 +14,10 @@ struct DepthTestResult {
 
 // words: the tile's stored words (samples_per_tile of them, tile order).
 // skip_compare: the coarse test proved every covered sample passes.
+// shaded_words: the fragment shader's output depth per sample (depth output,
+// tile order), or null for the triangle's interpolated depth.
 DepthTestResult depth_test_tile(const TriangleSetup& s, const TileCoverage& cov,
                                 const SamplePattern& pat, const TileGeometry& geo, DepthFormat fmt,
-                                bool skip_compare, uint32_t* words);
+                                bool skip_compare, uint32_t* words, const uint32_t* shaded_words = nullptr);
 
 }  // namespace stochz

@@ -1,7 +1,9 @@
 // Per-draw render state that the depth pipeline obeys (thesis §3.2.4).
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <vector>
 
 namespace stochz {
 
@@ -29,6 +31,49 @@ struct RenderState {
         s.depth_write = (f >> 5) & 1u;
         return s;
     }
+};
+
+// An alpha mask (8-bit, row-major, row 0 at the top) for alpha-tested draws.
+struct AlphaMask {
+    int width = 0, height = 0;
+    std::vector<uint8_t> alpha;
+    std::string source;  // file it came from
+    uint8_t at(int x, int y) const { return alpha[size_t(y) * size_t(width) + size_t(x)]; }
+};
+
+// What the draw's fragment shader does that the depth pipeline must respect
+// (thesis §3.2.4, Fig. 13). Any of depth output, side effects or may-discard
+// moves the depth test after the shader (late Z) and restricts what HiZ may
+// do; rtl_models/shader_core.h has the rules and the shader's functions.
+// Per draw (Draw::shader), not in RenderState::flags(): triangles.bin keeps
+// its contract, and the blocks look the draw up by TriangleSetup::draw.
+struct ShaderState {
+    // Depth output: the shader replaces the interpolated depth d by
+    // clamp(d + depth_offset + depth_jitter * (2 h - 1), 0, 1), h a per-sample
+    // hash in [0, 1) (shader_core.h). HiZ must assume any value in [0, 1].
+    bool depth_output = false;
+    double depth_offset = 0.0;  // [-1, 1]
+    double depth_jitter = 0.0;  // [0, 1]
+    // Side effects (UAV writes): the shader runs for every covered sample
+    // before any depth-based kill.
+    bool side_effects = false;
+    // Discard: a sample is discarded when hash(draw, pixel, sample) < rate ...
+    double discard_rate = 0.0;  // [0, 1]
+    // ... or when the alpha mask at the sample's screen position is < 0.5.
+    // Texel (floor((X + ox) / step) mod W, floor((Y + oy) / step) mod H), X, Y
+    // the sample position and ox, oy, step in 1/256 pixel; without an explicit
+    // offset, ox and oy come from a hash of the draw index (so overlapping
+    // draws do not share their holes).
+    std::shared_ptr<const AlphaMask> alpha;
+    int64_t alpha_step = 256;  // 1/256 px per texel (pixels_per_texel * 256), >= 1
+    bool alpha_offset_set = false;
+    int64_t alpha_offset_x = 0, alpha_offset_y = 0;  // 1/256 px
+    // Shading cost: cycles of one shader lane per shaded sample.
+    uint32_t shading_cycles = 1;
+
+    bool may_discard() const { return discard_rate > 0.0 || alpha != nullptr; }
+    // Fig. 13: early depth test unless any of the three properties holds.
+    bool early_z() const { return !depth_output && !side_effects && !may_discard(); }
 };
 
 // Names as used in scene JSON ("less", "back", ...). Return false if unknown.

@@ -55,6 +55,7 @@ struct Draw {
     std::shared_ptr<const Mesh> mesh;
     glm::dmat4 model{1.0};
     RenderState state;
+    ShaderState shader;  // fragment shader render state (Fig. 13 path)
     std::string name;
     glm::dmat4 model_close{1.0};
     bool rigid_motion = false;                 // model_close != model
@@ -78,6 +79,14 @@ struct Scene {
         return false;
     }
     bool has_defocus() const { return camera.lens.defocus(); }
+
+    // Per-draw shader state, indexed by draw (TriangleSetup::draw).
+    std::vector<ShaderState> shader_states() const {
+        std::vector<ShaderState> v;
+        v.reserve(draws.size());
+        for (const auto& d : draws) v.push_back(d.shader);
+        return v;
+    }
 
     size_t triangle_count() const {
         size_t n = 0;

@@ -136,6 +136,20 @@
 //   "cull": "back"|"none"|"front"  [back; for glTF objects without "cull":
 //           none for doubleSided materials, back otherwise]
 //   "depth_write": boolean [true]
+//   fragment shader (thesis §3.2.4, Fig. 13; any of the next three moves the
+//   depth test after the shader, see rtl_models/shader_core.h):
+//   "depth_output": boolean, or {"offset": [-1, 1] [0], "jitter": [0, 1] [0]}
+//           the shader writes depth: d' = clamp(d + offset + jitter (2h - 1),
+//           0, 1), h a per-sample hash in [0, 1)  [false]
+//   "side_effects": boolean  the shader writes UAVs: it runs for every covered
+//           sample, no coarse cull [false]
+//   "discard_rate": number in [0, 1]: fraction of samples discarded, by a
+//           hash of (draw, pixel, sample) [0]
+//   "alpha_texture": path, or {"file" (required), "pixels_per_texel" (> 0)
+//           [1], "offset": [x, y] pixels [per-draw hash]}: alpha test
+//           (alpha < 0.5 discards) of an 8-bit grey / grey+alpha / RGBA image
+//           (relative to the scene file), mapped onto the screen, repeating
+//   "shading_cycles": integer in [1, 4096]: shader lane cycles a sample [1]
 //
 // Unknown keys at any level, wrong JSON types, out-of-range values and
 // duplicate keys are InputErrors naming the key path, e.g.
@@ -149,12 +163,14 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <nlohmann/json.hpp>
+#include <stb_image.h>
 
 #include "rtl_models/json_util.h"
 
 #include "errors.h"
 #include "gltf_loader.h"
 #include "procedural.h"
+#include "sample_pattern.h"
 #include "scene.h"
 
 namespace stochz {
@@ -346,7 +362,8 @@ glm::dmat4 read_transform(const Reader& r, const json& o, const std::string& p) 
 // Returns the state; *cull_set tells whether "cull" was given.
 RenderState read_state(const Reader& r, const json& o, const std::string& p, bool* cull_set) {
     r.object(o, p);
-    r.keys(o, p, {"compare", "cull", "depth_write"});
+    r.keys(o, p, {"compare", "cull", "depth_write", "depth_output", "side_effects", "discard_rate", "alpha_texture",
+                  "shading_cycles"});
     RenderState s;
     *cull_set = false;
     if (const json* c = r.find(o, "compare")) {
@@ -363,6 +380,77 @@ RenderState read_state(const Reader& r, const json& o, const std::string& p, boo
         *cull_set = true;
     }
     s.depth_write = r.boolean(o, p, "depth_write", true);
+    return s;
+}
+
+// An alpha mask image: 8-bit grey (the grey value is alpha), grey + alpha or
+// RGBA (the alpha channel); RGB has no alpha and is an error.
+std::shared_ptr<const AlphaMask> load_alpha_mask(const Reader& r, const std::string& path, const std::string& q) {
+    int w = 0, h = 0, c = 0;
+    unsigned char* px = stbi_load(path.c_str(), &w, &h, &c, 0);
+    if (!px) r.fail(q, path + ": cannot read image (" + std::string(stbi_failure_reason()) + ")");
+    auto m = std::make_shared<AlphaMask>();
+    m->width = w;
+    m->height = h;
+    m->source = path;
+    if (c == 3 || w < 1 || h < 1 || w > 4096 || h > 4096) {
+        stbi_image_free(px);
+        r.fail(q, path + (c == 3 ? ": RGB image has no alpha channel (use grey, grey+alpha or RGBA)"
+                                 : ": image must be 1..4096 texels on each side"));
+    }
+    m->alpha.resize(size_t(w) * size_t(h));
+    for (size_t i = 0; i < m->alpha.size(); ++i) m->alpha[i] = px[i * size_t(c) + size_t(c == 1 ? 0 : c - 1)];
+    stbi_image_free(px);
+    return m;
+}
+
+// Fragment shader keys of a state object (thesis §3.2.4): depth_output,
+// side_effects, discard_rate, alpha_texture, shading_cycles.
+ShaderState read_shader(const Reader& r, const json& o, const std::string& p, const std::string& base_dir) {
+    ShaderState s;
+    if (const json* d = r.find(o, "depth_output")) {
+        const std::string q = Reader::at(p, "depth_output");
+        if (d->is_boolean()) {
+            s.depth_output = d->get<bool>();
+        } else if (d->is_object()) {
+            r.keys(*d, q, {"offset", "jitter"});
+            s.depth_output = true;
+            s.depth_offset = r.num(*d, q, "offset", 0.0, -1.0, false, 1.0, false);
+            s.depth_jitter = r.num(*d, q, "jitter", 0.0, 0.0, false, 1.0, false);
+        } else {
+            r.fail(q, std::string("must be a boolean or {\"offset\", \"jitter\"}, got ") + json_type_name(*d));
+        }
+    }
+    s.side_effects = r.boolean(o, p, "side_effects", false);
+    s.discard_rate = r.num(o, p, "discard_rate", 0.0, 0.0, false, 1.0, false);
+    if (const json* a = r.find(o, "alpha_texture")) {
+        const std::string q = Reader::at(p, "alpha_texture");
+        std::string file;
+        if (a->is_string()) {
+            file = r.string(*a, q);
+        } else {
+            r.object(*a, q);
+            r.keys(*a, q, {"file", "pixels_per_texel", "offset"});
+            const json* f = r.find(*a, "file");
+            if (!f) r.fail(Reader::at(q, "file"), "required key missing");
+            file = r.string(*f, Reader::at(q, "file"));
+            const double ppt = r.num(*a, q, "pixels_per_texel", 1.0, 0.0, true, 65536.0, false);
+            s.alpha_step = std::max<int64_t>(1, std::llround(ppt * kSubpixelScale));
+            if (const json* off = r.find(*a, "offset")) {
+                const std::string qo = Reader::at(q, "offset");
+                const auto v = r.numbers(*off, qo, 2);
+                for (double x : v)
+                    if (!(std::fabs(x) <= 1e9)) r.fail(qo, "must be finite, |x| <= 1e9 pixels");
+                s.alpha_offset_set = true;
+                s.alpha_offset_x = std::llround(v[0] * kSubpixelScale);
+                s.alpha_offset_y = std::llround(v[1] * kSubpixelScale);
+            }
+        }
+        const std::string fq = a->is_string() ? q : Reader::at(q, "file");
+        if (file.empty()) r.fail(fq, "empty path");
+        s.alpha = load_alpha_mask(r, join_path(base_dir, file), fq);
+    }
+    s.shading_cycles = uint32_t(r.integer(o, p, "shading_cycles", 1, 1, 4096));
     return s;
 }
 
@@ -782,8 +870,13 @@ Scene load_scene_json_text(const std::string& text, const std::string& base_dir,
         glm::dmat4 M(1.0);
         if (const json* t = r.find(o, "transform")) M = read_transform(r, *t, p + ".transform");
         RenderState st;
+        ShaderState sh;
         bool cull_set = false;
-        if (const json* s = r.find(o, "state")) st = read_state(r, *s, p + ".state", &cull_set);
+        if (const json* s = r.find(o, "state")) {
+            st = read_state(r, *s, p + ".state", &cull_set);
+            sh = read_shader(r, *s, p + ".state", base_dir);
+        }
+        const size_t first_draw = scene.draws.size();
         std::string name;
         if (const json* n = r.find(o, "name")) name = r.string(*n, p + ".name");
         if (gl) {
@@ -829,6 +922,7 @@ Scene load_scene_json_text(const std::string& text, const std::string& base_dir,
             const std::string type = r.string(*ty, p + ".type");
             procedural_object(r, o, p, type, M, st, name.empty() ? p + ":" + type : name, scene);
         }
+        for (size_t k = first_draw; k < scene.draws.size(); ++k) scene.draws[k].shader = sh;
         if (scene.triangle_count() > kMaxSceneTriangles)
             r.fail(p, "scene exceeds " + std::to_string(kMaxSceneTriangles) + " triangles");
     }

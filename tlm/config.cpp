@@ -54,6 +54,7 @@ json default_config_json() {
          {{"samples_per_cycle", c.ztest.samples_per_cycle},
           {"fifo_depth", c.ztest.fifo_depth},
           {"tiles_in_flight", c.ztest.tiles_in_flight}}},
+        {"shader", {{"samples_per_cycle", c.shader.samples_per_cycle}, {"fifo_depth", c.shader.fifo_depth}}},
         {"depth", {{"format", format_name(c.depth.format)}}},
         {"scene", {{"spp", c.scene.spp}, {"seed", c.scene.seed}, {"width", c.scene.width},
                    {"height", c.scene.height}}},
@@ -234,6 +235,8 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.ztest.samples_per_cycle = uint32_t(r.u("ztest.samples_per_cycle", 1, 4096));
     c.ztest.fifo_depth = uint32_t(r.u("ztest.fifo_depth", 1, 4096));
     c.ztest.tiles_in_flight = uint32_t(r.u("ztest.tiles_in_flight", 1, 4096));
+    c.shader.samples_per_cycle = uint32_t(r.u("shader.samples_per_cycle", 1, 4096));
+    c.shader.fifo_depth = uint32_t(r.u("shader.fifo_depth", 1, 4096));
     std::string fmt = r.at("depth.format").get<std::string>();
     if (!parse_format(fmt, c.depth.format))
         throw input_error(file, "depth.format",

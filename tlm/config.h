@@ -68,6 +68,10 @@ struct Config {
         uint32_t fifo_depth = 8;
         uint32_t tiles_in_flight = 8;
     } ztest;
+    struct Shader {  // fragment shader block (tlm/fragment_shader.h)
+        uint32_t samples_per_cycle = 32;  // lanes: sample-shading cycles retired per clock
+        uint32_t fifo_depth = 8;
+    } shader;
     struct Depth {
         DepthFormat format = DepthFormat::Unorm24;
     } depth;

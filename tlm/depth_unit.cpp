@@ -85,7 +85,8 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
         }
     }
 
-    DepthTestResult r = depth_test_tile(s, cov, pattern_, geo_, format_, skip_compare, words_.data());
+    DepthTestResult r = depth_test_tile(s, cov, pattern_, geo_, format_, skip_compare, words_.data(),
+                                        t.shaded_words);  // fragment shader: depth output
     tested_ += r.tested;
     passed_ += r.passed;
     written_ += r.written;
@@ -151,6 +152,8 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
         scoreboard_[t.tile_index] = done;
         pipe_.retire(done);
     }
+    t.samples_passed = r.passed;  // fragment shader: early-Z shading of the passing samples
+    t.ztest_done = done;
     if (timing_log_) timing_log_->push_back({t.tile_index, t.triangle_id, issue, done});
     if (trace_ >= 0) TraceRecorder::active()->complete(trace_, header.clear ? "tile (first touch)" : "tile", issue, done, t.tile_index);
     delay = timed_ ? accepted - now : SC_ZERO_TIME;

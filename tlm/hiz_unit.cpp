@@ -59,7 +59,9 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
         std::memcpy(&e.zmin_key, buf + (a - line), 4);
         std::memcpy(&e.zmax_key, buf + (a - line) + 4, 4);
         const TriangleSetup& s = *t.setup;
-        const TileCoverage& c = *t.cov;
+        const TileCoverage& c0 = *t.cov;
+        // Fragment shader render state (shader_core.h): bounds and coverage HiZ may trust.
+        const HizTileView c = hiz_view(rules_of(t), format_, c0.zmin_key, c0.zmax_key, c0.full);
         dec = coarse_test(s.state.compare, e, c.zmin_key, c.zmax_key);
         if (dec != CoarseDecision::Cull) {
             if (feedback_ && s.state.depth_write) {
@@ -79,6 +81,7 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
         }
     }
     if (timed_) at += latency_;
+    dec = legal_decision(rules_of(t), dec);  // fragment shader: no cull with side effects / depth output
     t.decision = dec;
     if (trace_ >= 0) TraceRecorder::active()->complete(trace_, decision_name(dec), started, at, t.tile_index);
     if (log_) log_->push_back({t.triangle_id, t.tile_index, dec});
@@ -110,6 +113,8 @@ CoarseDecision HizUnit::zmask_tile(const TileTxn& t, sc_time& at) {
     const TriangleSetup& s = *t.setup;
     const TileCoverage& c = *t.cov;
     const int N = zn_, K = int(samples_per_tile_) / N;
+    const HizRules rules = rules_of(t);  // fragment shader render state (shader_core.h)
+    const HizTileView v = hiz_view(rules, format_, c.zmin_key, c.zmax_key, c.full);
     bool all_cull = true, all_pass = true, any = false;
     sc_time ready = at;
     for (int k = 0; k < K; ++k) {
@@ -123,7 +128,7 @@ CoarseDecision HizUnit::zmask_tile(const TileTxn& t, sc_time& at) {
         uint8_t buf[kLineBytes];
         ready = max_t(ready, line_access(tlm::TLM_READ_COMMAND, line, buf, at));
         sub_entry_[size_t(k)] = zmask_load(buf + (a - line), N, zl_);
-        ZMaskTestResult r = zmask_coarse_test(s.state.compare, sub_entry_[size_t(k)], m, c.zmin_key, c.zmax_key);
+        ZMaskTestResult r = zmask_coarse_test(s.state.compare, sub_entry_[size_t(k)], m, v.zmin_key, v.zmax_key);
         all_cull = all_cull && r.decision == CoarseDecision::Cull;
         all_pass = all_pass && r.decision == CoarseDecision::Pass;
     }
@@ -132,7 +137,8 @@ CoarseDecision HizUnit::zmask_tile(const TileTxn& t, sc_time& at) {
     for (int k = 0; k < K; ++k) {
         if (sub_cov_[size_t(k)].none()) continue;
         ZMaskEntry u = sub_entry_[size_t(k)];
-        zmask_update(s.state.compare, s.state.depth_write, u, sub_cov_[size_t(k)], c.zmin_key, c.zmax_key);
+        zmask_update_rules(rules, s.state.compare, s.state.depth_write, u, sub_cov_[size_t(k)], v.zmin_key,
+                           v.zmax_key);
         uint8_t before[kLineBytes], after[kLineBytes];
         zmask_store(sub_entry_[size_t(k)], before);
         zmask_store(u, after);

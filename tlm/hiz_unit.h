@@ -23,6 +23,7 @@
 #include <tlm_utils/simple_initiator_socket.h>
 
 #include "rtl_models/hiz_zmask.h"
+#include "rtl_models/shader_core.h"
 #include "tlm/config.h"
 #include "tlm/memory_map.h"
 #include "tlm/payloads.h"
@@ -56,6 +57,10 @@ public:
         oracle_read_ = std::move(read_line);
         tile_cleared_ = std::move(tile_cleared);
     }
+
+    // Per-draw fragment shader state (indexed by TriangleSetup::draw); the
+    // rules of rtl_models/shader_core.h restrict the test and update. Null: all early Z.
+    void set_shader_states(const std::vector<ShaderState>* s) { shaders_ = s; }
 
     // Record every coarse decision (for the conservativeness checker).
     void record_decisions(std::vector<CoarseDecisionRecord>* log) { log_ = log; }
@@ -101,6 +106,10 @@ private:
     InOrderPipe pipe_;
     tlm::tlm_generic_payload gp_;
     std::vector<CoarseDecisionRecord>* log_ = nullptr;
+    const std::vector<ShaderState>* shaders_ = nullptr;  // fragment shader state per draw
+    HizRules rules_of(const TileTxn& t) const {
+        return shaders_ ? hiz_rules((*shaders_)[t.setup->draw]) : HizRules{};
+    }
     std::vector<uint32_t> culls_per_tile_;
     int trace_ = -1;
     uint64_t tested_ = 0, culled_ = 0, passed_ = 0, ambiguous_ = 0, updates_ = 0, feedback_msgs_ = 0;

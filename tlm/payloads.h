@@ -4,6 +4,8 @@
 #pragma once
 #include <cstdint>
 
+#include <systemc>
+
 #include "rtl_models/hiz_core.h"
 #include "rtl_models/raster_core.h"
 #include "rtl_models/triangle.h"
@@ -23,6 +25,13 @@ struct TileTxn {
     uint32_t tile_index = 0;
     uint32_t triangle_id = 0;
     CoarseDecision decision = CoarseDecision::Ambiguous;
+    // Fragment shader (late Z): the shader's output depth word of every
+    // covered sample (tile order), or null for the interpolated depth.
+    const uint32_t* shaded_words = nullptr;
+    // Set by the depth unit on return: samples that passed the depth test and
+    // when the tile was done (the early-Z shader shades exactly those).
+    int samples_passed = -1;
+    sc_core::sc_time ztest_done;
 };
 
 struct FeedbackTxn {

@@ -11,6 +11,7 @@
 #include "tlm/cache_block.h"
 #include "tlm/codec_unit.h"
 #include "tlm/depth_unit.h"
+#include "tlm/fragment_shader.h"
 #include "tlm/frontend.h"
 #include "tlm/line_access.h"
 #include "tlm/memory.h"
@@ -97,6 +98,8 @@ struct Top : sc_module {
     CodecUnit codec;
     CacheBlock depth_cache, hiz_cache, tile_table_cache;
     DepthUnit depth_unit;
+    std::vector<ShaderState> shaders;  // fragment shader: per-draw state (Fig. 13 path)
+    FragmentShader shader;
     HizUnit hiz;
     Rasterizer raster;
     GeometryFrontEnd frontend;
@@ -112,11 +115,14 @@ struct Top : sc_module {
           hiz_cache("hiz_cache", cfg.cache.hiz, cfg.timing.clock_mhz, cfg.timed(), cfg.memory.transaction_bytes),
           tile_table_cache("tile_table_cache", cfg.cache.tile_table, cfg.timing.clock_mhz, cfg.timed(),
                            cfg.memory.transaction_bytes),
-          depth_unit("depth_unit", cfg, map, pattern, geo), hiz("hiz", cfg, map),
+          depth_unit("depth_unit", cfg, map, pattern, geo), shaders(scene.shader_states()),
+          shader("fragment_shader", cfg, pattern, geo, &shaders), hiz("hiz", cfg, map),
           raster("rasterizer", cfg, pattern, geo, globals), frontend("frontend", scene, cfg) {
         frontend.triangles_out.bind(raster.triangles_in);
         raster.tiles_out.bind(hiz.tiles_in);
-        hiz.tiles_out.bind(depth_unit.tiles_in);
+        hiz.tiles_out.bind(shader.tiles_in);  // fragment shader between HiZ and the depth unit
+        shader.tiles_out.bind(depth_unit.tiles_in);
+        hiz.set_shader_states(&shaders);
         depth_unit.feedback_out.bind(hiz.feedback_in);
         hiz.to_cache.bind(hiz_cache.target);
         depth_unit.to_depth_cache.bind(depth_cache.target);
@@ -140,6 +146,7 @@ struct Top : sc_module {
                        });
         frontend.on_frame_end = [this](const sc_time& at) {
             sc_time t = max_t(at, max_t(depth_unit.last_retire(), max_t(hiz.last_retire(), raster.last_retire())));
+            t = max_t(t, shader.last_retire());  // fragment shader
             sc_time end = depth_cache.flush(t);
             end = max_t(end, hiz_cache.flush(t));
             end = max_t(end, tile_table_cache.flush(t));
@@ -286,6 +293,7 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     top->raster.report(flat);
     flat["hiz.algorithm"] = cfg.hiz.algorithm;
     top->hiz.report(flat);
+    top->shader.report(flat);
     top->depth_unit.report(flat);
     top->codec.report(flat);
     top->depth_cache.report(flat, "cache.depth");

@@ -3,7 +3,11 @@
 // integer edge test (snapped vertices, top-left rule), the triangle's fp32
 // depth function, the compare function and the write. No tiles, no HiZ, no
 // caches, no SystemC. It shares only the definitions a hardware spec would:
-// the depth format encoding and the fp32 depth-plane descriptor.
+// the depth format encoding and the fp32 depth-plane descriptor, and (with
+// per-draw shader state) the shader program's discard and depth-output
+// functions of rtl_models/shader_core.h, applied per sample exactly where the
+// API puts them: a discarded sample never reaches the depth test, a depth
+// output replaces the interpolated depth before it.
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -15,6 +19,7 @@
 #include "rtl_models/raster_core.h"
 #include "rtl_models/render_state.h"
 #include "rtl_models/sample_pattern.h"
+#include "rtl_models/shader_core.h"
 #include "rtl_models/triangle.h"
 
 namespace stochz_ref {
@@ -81,10 +86,13 @@ struct RefResult {
     double max_err_lsb = 0;             // stored written value vs exact, in LSBs of the format
     double max_eval_err_lsb = 0;        // fp32 descriptor vs exact, before quantisation
     uint64_t samples_written = 0;
+    // Fragment shader work by the API's definition: early-Z draws shade the
+    // samples that pass the depth test, late-Z draws every covered sample.
+    uint64_t shaded_early_z = 0, covered_late_z = 0, discarded = 0;
 };
 
-// visit(triangle index, px, py, sample, passes) is called for every covered sample before the
-// write (for the HiZ decision checker); may be empty.
+// visit(triangle index, px, py, sample, passes) is called for every covered sample that reaches
+// the depth test (not discarded), before the write (for the HiZ decision checker); may be empty.
 using SampleVisitor = std::function<void(size_t, int, int, int, bool, const std::vector<uint32_t>&)>;
 
 // globals: the frame's depth-function constants, for moving/defocused
@@ -96,13 +104,27 @@ using SampleVisitor = std::function<void(size_t, int, int, int, bool, const std:
 // independent check is the ray caster (test_raycast_reference.cpp).
 inline RefResult reference_depth(const std::vector<ClipTriangle>& tris, int W, int H, int spp, uint64_t seed,
                                  DepthFormat f, const SampleVisitor& visit = {},
-                                 const DepthGlobals* globals = nullptr, bool defocus6 = false) {
+                                 const DepthGlobals* globals = nullptr, bool defocus6 = false,
+                                 const std::vector<ShaderState>* shaders = nullptr) {
     SamplePattern pat(spp, seed);
     RefResult res;
     res.depth.assign(size_t(W) * H * spp, clear_word(f));
     TileGeometry full;
     full.width = W; full.height = H; full.spp = spp;
+    const ShaderState plain;
+    // The shader between coverage and the depth test: false = discarded; w may be replaced.
+    auto shade = [&](const ShaderState& sh, uint32_t draw, int px, int py, int s, uint32_t& w) {
+        if (!sh.early_z()) ++res.covered_late_z;
+        if (sh.may_discard() && shader_discards(sh, draw, px, py, s, pat)) {
+            ++res.discarded;
+            return false;
+        }
+        if (sh.depth_output) w = shader_depth_output(sh, f, w, draw, px, py, s);
+        return true;
+    };
     for (size_t ti = 0; ti < tris.size(); ++ti) {
+        const uint32_t draw = tris[ti].draw;
+        const ShaderState& sh = shaders && draw < shaders->size() ? (*shaders)[draw] : plain;
         if (!tris[ti].is_static()) {
             if (!globals) continue;
             TriangleSetup st;
@@ -112,8 +134,10 @@ inline RefResult reference_depth(const std::vector<ClipTriangle>& tris, int W, i
                     for (int s = 0; s < spp; ++s) {
                         uint32_t w;
                         if (!stochastic_sample(st, pat, f, px, py, s, w)) continue;
+                        if (!shade(sh, draw, px, py, s, w)) continue;
                         size_t idx = (size_t(py) * W + px) * spp + s;
                         bool pass = depth_compare(st.state.compare, depth_key(f, w), depth_key(f, res.depth[idx]));
+                        if (pass && sh.early_z()) ++res.shaded_early_z;
                         if (visit) visit(ti, px, py, s, pass, res.depth);
                         if (!pass || !st.state.depth_write) continue;
                         res.depth[idx] = w;
@@ -136,12 +160,15 @@ inline RefResult reference_depth(const std::vector<ClipTriangle>& tris, int W, i
                     float x = float(X) / 256.0f, y = float(Y) / 256.0f;
                     float v = r.plane.eval(x, y);
                     uint32_t w = encode_depth(f, v);
+                    if (!shade(sh, draw, px, py, s, w)) continue;
                     size_t idx = (size_t(py) * W + px) * spp + s;
                     bool pass = depth_compare(r.state.compare, depth_key(f, w), depth_key(f, res.depth[idx]));
+                    if (pass && sh.early_z()) ++res.shaded_early_z;
                     if (visit) visit(ti, px, py, s, pass, res.depth);
                     if (!pass || !r.state.depth_write) continue;
                     res.depth[idx] = w;
                     ++res.samples_written;
+                    if (sh.depth_output) continue;  // the error bounds below are about interpolation
                     // Exact value of the (snapped) triangle at the sample, in double.
                     double b1 = ((x - r.sx[0]) * (r.sy[2] - r.sy[0]) - (r.sx[2] - r.sx[0]) * (y - r.sy[0])) / area;
                     double b2 = ((r.sx[1] - r.sx[0]) * (y - r.sy[0]) - (x - r.sx[0]) * (r.sy[1] - r.sy[0])) / area;
