@@ -67,7 +67,11 @@ scene = {
                "zfar": 60.0},
     "objects": objs,
 }
+# One object a line, like the hand-written scenes.
+head = {k: v for k, v in scene.items() if k != "objects"}
+lines = ["{"] + ["  %s: %s," % (json.dumps(k), json.dumps(v, ensure_ascii=False)) for k, v in head.items()] + ['  "objects": [']
+lines += ["    %s%s" % (json.dumps(o), "," if i + 1 < len(objs) else "") for i, o in enumerate(objs)]
+lines += ["  ]", "}"]
 with open(os.path.join(here, "..", "foliage.json"), "w") as f:
-    json.dump(scene, f, indent=1)
-    f.write("\n")
+    f.write("\n".join(lines) + "\n")
 print("leaves.png: %.3f opaque; foliage.json: %d objects" % (opaque, len(objs)))
