@@ -4,7 +4,6 @@
 #include <climits>
 #include <cmath>
 
-#include "bit_io.h"
 #include "codec_depth_offset.h"  // key_max, bit_length
 
 namespace stochz {
@@ -103,7 +102,10 @@ bool Aham11Codec::coords(const TileContext& ctx) {
     c_.Y.resize(ctx.n);
     c_.T.resize(ctx.n);
     int64_t xo = INT64_MAX, yo = INT64_MAX;
-    std::vector<int64_t> xs(ctx.n), ys(ctx.n);
+    std::vector<int64_t>& xs = xs_;
+    std::vector<int64_t>& ys = ys_;
+    xs.resize(ctx.n);
+    ys.resize(ctx.n);
     for (uint32_t i = 0; i < ctx.n; ++i) {
         const SampleSite& s = ctx.sites[i];
         if (!(std::fabs(s.x) < 1e7f) || !(std::fabs(s.y) < 1e7f)) return false;
@@ -361,8 +363,9 @@ CompressResult Aham11Codec::compress(const TileContext& ctx, TileSamples& in, ui
     if (!coords(ctx)) return res;
     const uint32_t kmax = key_max(ctx.format);
     keys_.resize(ns);
-    std::vector<uint32_t> all;
-    all.reserve(ns);
+    // Scratch kept across calls (no allocation per tile once warm).
+    std::vector<uint32_t>& all = all_;
+    all.clear();
     uint32_t zmin = 0xffffffffu, zmax = 0;
     for (uint32_t i = 0; i < ns; ++i) {
         keys_[i] = depth_key(ctx.format, in.words[i]);
@@ -373,8 +376,11 @@ CompressResult Aham11Codec::compress(const TileContext& ctx, TileSamples& in, ui
         zmax = std::max(zmax, keys_[i]);
     }
     // Clustering (§3.1): bins over [zmin, zmax], split at the longest run of empty bins.
-    std::vector<uint32_t> layer[2];
-    std::vector<uint8_t> in_layer1(ns, 0);
+    std::vector<uint32_t>* layer = layer_;
+    layer[0].clear();
+    layer[1].clear();
+    std::vector<uint8_t>& in_layer1 = in_layer1_;
+    in_layer1.assign(ns, 0);
     if (!all.empty() && zmax > zmin) {
         const uint64_t span = uint64_t(zmax) - zmin + 1;
         auto bin = [&](uint32_t k) { return uint32_t((uint64_t(k - zmin) * kBins) / span); };
@@ -447,7 +453,7 @@ CompressResult Aham11Codec::compress(const TileContext& ctx, TileSamples& in, ui
     const uint32_t N = bestN;
     const int k = residual_bits(ns, N, b0, b1);
     const Predictor* pr[2] = {b1 < 0 ? &whole[b0].p : &lay[0][b0].p, b1 < 0 ? nullptr : &lay[1][b1].p};
-    BitWriter bw(out, N * kLineBytes);
+    PackedBitWriter bw(out, N * kLineBytes);
     for (int l = 0; l < (b1 < 0 ? 1 : 2); ++l) {
         bw.put(pr[l]->a, 32);
         const int nq = pr[l]->pred == PatchXYT ? 7 : 3;
@@ -490,7 +496,7 @@ bool Aham11Codec::decompress(const TileContext& ctx, const uint8_t* in, uint32_t
     // that: any N with k >= 1 decodes.
     if (!coords(ctx)) return false;
     const uint32_t kmax = key_max(ctx.format);
-    BitReader br(in, lines * kLineBytes);
+    PackedBitReader br(in, lines * kLineBytes);
     Predictor pr[2];
     pr[0].pred = p0;
     pr[1].pred = p1 < 0 ? 0 : p1;

@@ -100,7 +100,9 @@ private:
 
     Coords c_;
     Aham11Header header_;
-    std::vector<uint32_t> keys_;
+    std::vector<uint32_t> keys_, all_, layer_[2];
+    std::vector<uint8_t> in_layer1_;
+    std::vector<int64_t> xs_, ys_;
 };
 
 }  // namespace stochz

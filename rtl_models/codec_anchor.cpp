@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 
-#include "bit_io.h"
 #include "codec_depth_offset.h"  // key_max, bit_length
 
 namespace stochz {
@@ -160,7 +159,7 @@ CompressResult AnchorCodec::compress(const TileContext& ctx, TileSamples& in, ui
     if (planes == 1) std::fill(sel.begin(), sel.end(), 0);
     const int k = residual_bits(S, L, planes);
     const uint32_t ib = bit_length(S > 1 ? S - 1 : 0);
-    BitWriter bw(out, L * kLineBytes);
+    PackedBitWriter bw(out, L * kLineBytes);
     bw.put(planes - 1, 1);
     for (uint32_t p = 0; p < planes; ++p) {
         bw.put(pl[p].anchor, ib);
@@ -192,7 +191,7 @@ bool AnchorCodec::decompress(const TileContext& ctx, const uint8_t* in, uint32_t
     last_samples_ = S;
     if (mode == 0 || mode > max_mode(ctx) || lines != mode) return false;
     const uint32_t kmax = key_max(ctx.format);
-    BitReader br(in, lines * kLineBytes);
+    PackedBitReader br(in, lines * kLineBytes);
     const uint32_t planes = br.get(1) + 1;
     const int k = residual_bits(S, lines, planes);
     if (k < 1) return false;

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "bit_io.h"
 
 namespace stochz {
 
@@ -122,7 +121,7 @@ CompressResult DepthOffsetCodec::compress_with_refs(const TileContext& ctx, cons
     }
     if (L == 0) return res;
 
-    BitWriter bw(out, L * kLineBytes);
+    PackedBitWriter bw(out, L * kLineBytes);
     bw.put(qa, ref_bits_);
     bw.put(qb, ref_bits_);
     const uint64_t rmax = (uint64_t(1) << n) - 1;  // n <= 30 since L < raw_lines
@@ -204,7 +203,7 @@ bool DepthOffsetCodec::decompress(const TileContext& ctx, const uint8_t* in, uin
     const int n = residual_bits(S, lines, ref_bits_);
     if (n < 0) return false;
     const RefQuant rq(ctx.format, ref_bits_);
-    BitReader br(in, lines * kLineBytes);
+    PackedBitReader br(in, lines * kLineBytes);
     const uint32_t qa = br.get(ref_bits_), qb = br.get(ref_bits_);
     if (qa > rq.qmax || qb > rq.qmax) return false;
     const bool clears = qa > qb;

@@ -15,6 +15,7 @@
 #include "rtl_models/codec_aham.h"
 #include "rtl_models/codec_anchor.h"
 #include "rtl_models/codec_composite.h"
+#include "rtl_models/bit_io.h"
 #include "rtl_models/codec_depth_offset.h"
 #include "rtl_models/tile_sites.h"
 
@@ -203,6 +204,36 @@ void fuzz_decoder(TileCodec& c, const Tile& t, uint32_t calls, uint64_t seed,
 
 }  // namespace
 
+// ============================ bit packing ============================
+
+TEST(SampleCodecBits, PackedWriterAndReaderMatchBitIo) {
+    // The byte-at-a-time packer the sample codecs use must lay bits out exactly as bit_io.h.
+    std::mt19937_64 rng(1);
+    for (int it = 0; it < 2000; ++it) {
+        const uint32_t bytes = 1 + uint32_t(rng() % 80);
+        std::vector<uint8_t> a(bytes, 0xee), b(bytes, 0x11);
+        std::vector<std::pair<uint32_t, uint32_t>> fields;
+        {
+            BitWriter wa(a.data(), bytes);
+            PackedBitWriter wb(b.data(), bytes);
+            for (int f = 0; f < 40; ++f) {
+                const uint32_t bits = uint32_t(rng() % 33), v = uint32_t(rng());
+                ASSERT_EQ(wa.put(v, bits), wb.put(v, bits));
+                ASSERT_EQ(wa.bits_written(), wb.bits_written());
+                fields.push_back({v, bits});
+            }
+        }
+        ASSERT_EQ(a, b);
+        BitReader ra(a.data(), bytes);
+        PackedBitReader rb(a.data(), bytes);
+        for (auto& f : fields) {
+            ASSERT_EQ(ra.get(f.second), rb.get(f.second));
+            ASSERT_EQ(ra.overrun(), rb.overrun());
+            ASSERT_EQ(ra.bits_read(), rb.bits_read());
+        }
+    }
+}
+
 // ============================ depth offset ============================
 
 TEST(DepthOffset, ResidualWidthsArePaperIs) {
@@ -230,6 +261,47 @@ TEST(DepthOffset, ResidualWidthsArePaperIs) {
     EXPECT_STREQ(c.mode_name(2), "do14");
     EXPECT_STREQ(c.mode_name(3), "do22");
     EXPECT_STREQ(c.mode_name(0), "raw");
+}
+
+TEST(DepthOffset, LayoutBitsByHand) {
+    // unorm24, 8x8x1, 32-bit refs: keys 1000 except sample 1 = 1003, sample 2 cleared.
+    // zmin 1000, zmax 1003, clears -> stored A = 1003, B = 1000 (A > B flags clears);
+    // one line, n = 6; selectors at bit 64: s2 = 1 (clear code); residuals from
+    // bit 128: s0 = 0, s1 = 3, s2 = 63 (2^6 - 1), the rest 0.
+    Tile t(DepthFormat::Unorm24, kShapes[0]);
+    std::fill(t.words.begin(), t.words.end(), 1000u);
+    t.words[1] = 1003;
+    t.words[2] = t.ctx.clear_word;
+    DepthOffsetCodec c(32);
+    std::vector<uint8_t> buf(256, 0xaa);
+    TileSamples in;
+    in.words = t.words.data();
+    CompressResult r = c.compress(t.ctx, in, buf.data());
+    ASSERT_TRUE(r.ok);
+    ASSERT_EQ(r.lines, 1u);
+    auto bits = [&](uint32_t pos, uint32_t w) {
+        uint32_t v = 0;
+        for (uint32_t i = 0; i < w; ++i) v |= uint32_t((buf[(pos + i) / 8] >> ((pos + i) % 8)) & 1) << i;
+        return v;
+    };
+    EXPECT_EQ(bits(0, 32), 1003u);
+    EXPECT_EQ(bits(32, 32), 1000u);
+    for (uint32_t i = 0; i < 64; ++i) EXPECT_EQ(bits(64 + i, 1), i == 2 ? 1u : 0u) << i;
+    EXPECT_EQ(bits(128, 6), 0u);
+    EXPECT_EQ(bits(134, 6), 3u);
+    EXPECT_EQ(bits(140, 6), 63u);
+    for (uint32_t p = 146; p < 512; p += 16) EXPECT_EQ(bits(p, std::min(16u, 512 - p)), 0u);
+    // 16-bit refs: top 16 of the 24 key bits: 1000 >> 8 = 3 both, equal with
+    // clears -> B widened to 4, stored (4, 3): zmin 0x300, zmax 0x4ff.
+    DepthOffsetCodec c16(16);
+    TileSamples dec;
+    r = round_trip(c16, t, nullptr, &dec);
+    ASSERT_TRUE(r.ok);
+    EXPECT_EQ(dec.ref_lo, 0x300u);
+    EXPECT_EQ(dec.ref_hi, 0x4ffu);
+    c16.compress(t.ctx, in, buf.data());
+    EXPECT_EQ(bits(0, 16), 4u);
+    EXPECT_EQ(bits(16, 16), 3u);
 }
 
 TEST(DepthOffset, MakeCodecHonoursOptions) {
