@@ -122,3 +122,95 @@ CODEC_BENCH(DepthOffset, "depth_offset")
 CODEC_BENCH(Anchor, "anchor")
 CODEC_BENCH(Aham11, "aham11")
 CODEC_BENCH(Aham11Do, "aham11_do")
+
+// ---- final depth buffers of real scenes: lines a tile per codec ----------
+// Renders a scene functionally (front end, setup, coverage, depth test; no
+// caches), then compresses every tile of the final buffer that is not all
+// cleared with each codec. Counters: compressed lines / raw lines over those
+// tiles (RAW tiles count at raw size). A snapshot of the final frame, not the
+// bandwidth through the depth cache (that is the timed model's figure).
+// Args: scene (0 chess_motion, 1 engine, 2 spheres_motion), tile (0: 4x4x4, 1: 8x8x4), format (0 unorm24, 1 float32_complementary).
+#include "rtl_models/depth_test_core.h"
+#include "rtl_models/frontend_core.h"
+#include "rtl_models/scene.h"
+
+static void BM_SceneFinalBufferLines(benchmark::State& state) {
+    static const char* scenes[] = {"chess_motion", "engine", "spheres_motion"};
+    const char* sname = scenes[state.range(0)];
+    const int tw = state.range(1) == 0 ? 4 : 8;
+    const DepthFormat fmt = state.range(2) == 0 ? DepthFormat::Unorm24 : DepthFormat::Float32Complementary;
+    Scene scene = load_scene_file(std::string(STOCHZ_SOURCE_DIR) + "/scenes/" + sname + ".json");
+    FrontEndStats st;
+    std::vector<ClipTriangle> tris = transform_and_clip_scene(scene, st);
+    const DepthGlobals globals = scene_depth_globals(scene, fmt);
+    TileGeometry geo;
+    geo.width = scene.width;
+    geo.height = scene.height;
+    geo.tile_w = geo.tile_h = tw;
+    geo.spp = 4;
+    geo.tile_samples = 4;
+    SamplePattern pat(4, 1);
+    geo.init_groups(pat);
+    const uint32_t ns = uint32_t(geo.samples_per_tile());
+    std::vector<uint32_t> buf(size_t(geo.tile_count()) * ns, clear_word(fmt));
+    TriangleSetup s;
+    TileCoverage cov;
+    for (const ClipTriangle& t : tris) {
+        if (setup_triangle(t, geo, fmt, s, &globals) != SetupResult::Ok) continue;
+        for (int ty = s.py0 / tw; ty <= s.py1 / tw; ++ty)
+            for (int tx = s.px0 / tw; tx <= s.px1 / tw; ++tx)
+                if (rasterize_tile(s, pat, geo, fmt, tx, ty, cov))
+                    depth_test_tile(s, cov, pat, geo, fmt, false, &buf[size_t(geo.tile_index(tx, ty, 0)) * ns]);
+    }
+    const char* names[] = {"depth_offset", "anchor", "aham11", "aham11_do"};
+    std::unique_ptr<TileCodec> codecs[4];
+    CodecOptions o32;
+    o32.do_ref_bits = 32;
+    for (int c = 0; c < 4; ++c) {
+        CodecOptions o = o32;
+        o.name = names[c];
+        codecs[c] = make_codec(o);
+    }
+    auto do16 = make_codec("depth_offset");
+    TileContext ctx;
+    ctx.format = fmt;
+    ctx.clear_word = clear_word(fmt);
+    ctx.tile_w = ctx.tile_h = uint32_t(tw);
+    ctx.tile_n = 4;
+    ctx.n = ns;
+    std::vector<SampleSite> sites(ns);
+    ctx.sites = sites.data();
+    std::vector<uint8_t> out(ctx.raw_lines() * kLineBytes);
+    uint64_t raw = 0, lines[5] = {};
+    for (auto _ : state) {
+        raw = 0;
+        for (auto& l : lines) l = 0;
+        for (int ty = 0; ty < geo.tiles_y(); ++ty)
+            for (int tx = 0; tx < geo.tiles_x(); ++tx) {
+                uint32_t* w = &buf[size_t(geo.tile_index(tx, ty, 0)) * ns];
+                bool any = false;
+                for (uint32_t i = 0; i < ns && !any; ++i) any = w[i] != ctx.clear_word;
+                if (!any) continue;  // fast-cleared tiles cost nothing in any codec
+                tile_sample_sites(pat, geo, tx, ty, 0, sites.data());
+                raw += ctx.raw_lines();
+                TileSamples in;
+                in.words = w;
+                for (int c = 0; c < 5; ++c) {
+                    TileCodec& k = c < 4 ? *codecs[c] : *do16;
+                    const CompressResult r = k.compress(ctx, in, out.data());
+                    lines[c] += r.ok ? r.lines : ctx.raw_lines();
+                }
+            }
+    }
+    state.counters["do32"] = double(lines[0]) / double(raw);
+    state.counters["do16"] = double(lines[4]) / double(raw);
+    state.counters["anchor"] = double(lines[1]) / double(raw);
+    state.counters["aham11"] = double(lines[2]) / double(raw);
+    state.counters["aham11_do"] = double(lines[3]) / double(raw);
+    state.counters["tiles"] = double(raw) / double(ctx.raw_lines());
+    state.SetLabel(std::string(sname) + (tw == 4 ? " 4x4x4 " : " 8x8x4 ") + format_name(fmt));
+}
+BENCHMARK(BM_SceneFinalBufferLines)
+    ->ArgsProduct({{0, 1, 2}, {0, 1}, {0, 1}})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
