@@ -1,6 +1,8 @@
 #include "tlm/cli.h"
 
 #include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
 #include <iostream>
 #include <string>
 #include <unistd.h>
@@ -12,7 +14,9 @@
 #include "rtl_models/scene.h"
 #include "tlm/config.h"
 #include "tlm/outputs.h"
+#include "tlm/bench.h"
 #include "tlm/system.h"
+#include "tlm/watchdog.h"
 
 namespace stochz {
 
@@ -22,12 +26,14 @@ const char* kUsage =
     "usage:\n"
     "  stochz run   [--scene FILE] [--config FILE] [--preset NAME] [--set key.path=value ...]\n"
     "               [--out DIR] [--trace vcd|perfetto] [--images] [--dump triangles,samples] [--quiet]\n"
+    "  stochz bench [--scene FILE] [--quanta 10,100,1000,10000] [--out DIR] [--config FILE] [--preset NAME]\n"
+    "               [--set key.path=value ...]\n"
     "  stochz presets\n"
     "  stochz validate --scene FILE [--config FILE] [--preset NAME] [--set key.path=value ...]\n"
     "  stochz --version\n";
 
 struct Args {
-    std::string cmd, scene, config, preset, out = "out", trace;
+    std::string cmd, scene, config, preset, out = "out", trace, quanta;
     std::vector<std::string> sets;
     bool images = false, quiet = false, dump_triangles = false, dump_samples = false;
 };
@@ -48,6 +54,7 @@ Args parse_args(int argc, char** argv) {
         else if (k == "--set") a.sets.push_back(value());
         else if (k == "--out") a.out = value();
         else if (k == "--trace") a.trace = value();
+        else if (k == "--quanta" && a.cmd == "bench") a.quanta = value();
         else if (k == "--images") a.images = true;
         else if (k == "--quiet") a.quiet = true;
         else if (k == "--dump") {
@@ -76,22 +83,39 @@ struct Inputs {
 Inputs load_inputs(const Args& a) {
     Inputs in;
     in.resolved = default_config_json();
+    // The same layers over a copy whose quantum is a sentinel tell whether
+    // the user chose a quantum at all (the quantum rule, docs/TIMING.md).
+    nlohmann::json probe = default_config_json();
+    probe["timing"]["quantum_ns"] = -1.0;
     if (!a.preset.empty()) {
         const Preset* p = find_preset(a.preset);
         if (!p) throw input_error("--preset", a.preset, "unknown preset (see `stochz presets`)");
         merge_config(in.resolved, p->patch, "preset " + p->name);
+        merge_config(probe, p->patch, "preset " + p->name);
     }
     std::string cfg_file = "<defaults>";
     if (!a.config.empty()) {
-        merge_config(in.resolved, read_json_file(a.config), a.config);
+        nlohmann::json file = read_json_file(a.config);
+        merge_config(in.resolved, file, a.config);
+        merge_config(probe, file, a.config);
         cfg_file = a.config;
     }
-    for (const auto& s : a.sets) apply_set(in.resolved, s);
-    in.cfg = parse_config(in.resolved, a.sets.empty() ? cfg_file : cfg_file + " + --set");
+    for (const auto& s : a.sets) {
+        apply_set(in.resolved, s);
+        apply_set(probe, s);
+    }
+    const std::string src = a.sets.empty() ? cfg_file : cfg_file + " + --set";
+    in.cfg = parse_config(in.resolved, src);
+    // No quantum given: the default 1 us, or the shortest feedback loop if shorter.
+    const double loop = shortest_loop_latency_ns(in.cfg);
+    if (probe["timing"]["quantum_ns"].get<double>() < 0 && loop > 0 && in.cfg.timing.quantum_ns > loop) {
+        in.resolved["timing"]["quantum_ns"] = loop;
+        in.cfg.timing.quantum_ns = loop;
+    }
+    check_quantum_rule(in.cfg, src);
     if (!a.trace.empty()) {
         if (a.trace != "vcd" && a.trace != "perfetto")
             throw input_error("command line", "--trace", "unknown value \"" + a.trace + "\" (expected vcd | perfetto)");
-        if (a.trace == "vcd") throw input_error("command line", "--trace", "\"vcd\" is not implemented yet (perfetto is)");
         if (in.cfg.timing.mode == "functional")
             throw input_error("command line", "--trace", "a functional run has no simulated time to trace (use timing.mode=lt)");
     }
@@ -106,6 +130,7 @@ int cmd_run(const Args& a) {
     opt.keep_triangles = a.dump_triangles;
     opt.progress = !a.quiet && ::isatty(2);
     if (a.trace == "perfetto") opt.trace_max_events = 2000000;
+    if (a.trace == "vcd") opt.vcd_max_events = 8000000;
     FrameResult r = run_frame(in.scene, in.cfg, in.resolved, opt);
     OutputOptions o;
     o.dir = a.out;
@@ -114,6 +139,11 @@ int cmd_run(const Args& a) {
     o.dump_samples = a.dump_samples;
     o.trace = a.trace == "perfetto";
     write_outputs(o, in.scene, in.cfg, r);
+    if (a.trace == "vcd") {
+        FILE* f = std::fopen((a.out + "/trace.vcd").c_str(), "wb");
+        if (!f || std::fwrite(r.vcd.data(), 1, r.vcd.size(), f) != r.vcd.size() || std::fclose(f) != 0)
+            throw std::runtime_error("cannot write " + a.out + "/trace.vcd");
+    }
     if (!a.quiet) std::cout << human_summary(r) << "  outputs in " << a.out << "/\n";
     return 0;
 }
@@ -145,12 +175,27 @@ int cli_main(int argc, char** argv) {
             return 0;
         }
         if (a.cmd == "run") return cmd_run(a);
+        if (a.cmd == "bench") {
+            BenchArgs b;
+            b.scene = a.scene;
+            b.config = a.config;
+            b.preset = a.preset;
+            b.sets = a.sets;
+            b.out = a.out == "out" ? "out/bench" : a.out;
+            b.quanta = a.quanta.empty() ? "10,100,1000,10000" : a.quanta;
+            b.quiet = a.quiet;
+            return cmd_bench(b);
+        }
         throw input_error("command line", a.cmd, "unknown command (see stochz --help)");
     } catch (const InputError& e) {
         std::string m = e.what();
         for (auto& ch : m) if (ch == '\n' || ch == '\r') ch = ' ';
         std::cerr << "stochz: " << m << "\n";
         return 2;
+    } catch (const StallError& e) {
+        std::cerr << "stochz: " << e.what() << "\n";
+        std::cerr.flush();
+        std::_Exit(1);  // the stalled kernel and its suspended threads are not torn down
     } catch (const std::exception& e) {
         std::cerr << "stochz: internal error: " << e.what() << "\n";
         return 1;

@@ -38,7 +38,10 @@ json default_config_json() {
           {"channels", c.memory.channels},
           {"page_policy", c.memory.page_policy}}},
         {"timing", {{"mode", c.timing.mode}, {"quantum_ns", c.timing.quantum_ns},
-                    {"clock_mhz", c.timing.clock_mhz}}},
+                    {"clock_mhz", c.timing.clock_mhz}, {"allow_large_quantum", c.timing.allow_large_quantum},
+                    {"watchdog_ms", c.timing.watchdog_ms}, {"watchdog_sim_ns", c.timing.watchdog_sim_ns},
+                    {"stall_ns", c.timing.stall_ns}, {"series_bin_ns", c.timing.series_bin_ns},
+                    {"debug_stall", c.timing.debug_stall}}},
         {"raster",
          {{"tile_width", c.raster.tile_width},
           {"tile_height", c.raster.tile_height},
@@ -217,6 +220,13 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.timing.mode = r.s("timing.mode", {"functional", "lt", "at"}, {"functional", "lt"});
     c.timing.quantum_ns = r.f("timing.quantum_ns", 0.0, 1e9, true);
     c.timing.clock_mhz = r.f("timing.clock_mhz", 0.0, 1e5, true);
+    c.timing.allow_large_quantum = r.at("timing.allow_large_quantum").get<bool>();
+    c.timing.watchdog_ms = r.f("timing.watchdog_ms", 0.0, 1e9);
+    c.timing.watchdog_sim_ns = r.f("timing.watchdog_sim_ns", 0.0, 1e15);
+    c.timing.stall_ns = r.f("timing.stall_ns", 0.0, 1e12, true);
+    c.timing.series_bin_ns = r.f("timing.series_bin_ns", 1.0, 1e9);
+    c.timing.debug_stall = r.s("timing.debug_stall", {"none", "rasterizer", "bus", "rasterizer_spin"},
+                               {"none", "rasterizer", "bus", "rasterizer_spin"});
     c.raster.tile_width = uint32_t(r.u("raster.tile_width", 1, 64));
     c.raster.tile_height = uint32_t(r.u("raster.tile_height", 1, 64));
     if (!pow2(c.raster.tile_width)) throw input_error(file, "raster.tile_width", "must be a power of two");
@@ -260,6 +270,23 @@ Config parse_config(const json& cfg, const std::string& file) {
                           "tile of " + std::to_string(tile_samples) +
                               " samples is not a whole number of 64-byte lines (needs 16n samples)");
     return c;
+}
+
+double shortest_loop_latency_ns(const Config& c) {
+    if (c.hiz.algorithm != "feedback") return 0.0;
+    return c.hiz.feedback_latency_ns + double(c.hiz.latency_cycles + 1) * 1000.0 / c.timing.clock_mhz;
+}
+
+void check_quantum_rule(const Config& c, const std::string& file) {
+    if (c.timing.mode != "lt" || c.timing.allow_large_quantum) return;
+    const double loop = shortest_loop_latency_ns(c);
+    if (loop > 0.0 && c.timing.quantum_ns > loop) {
+        std::ostringstream os;
+        os << "quantum " << c.timing.quantum_ns << " ns exceeds the shortest feedback loop (" << loop
+           << " ns: hiz.feedback_latency_ns + HiZ and depth-unit cycles); lower it or set "
+              "timing.allow_large_quantum=true";
+        throw input_error(file, "timing.quantum_ns", os.str());
+    }
 }
 
 json read_json_file(const std::string& path) {

@@ -46,9 +46,15 @@ struct Config {
         std::string page_policy = "open";  // open | closed
     } memory;
     struct Timing {
-        std::string mode = "lt";  // functional | lt (at: issue 6)
-        double quantum_ns = 1000.0;
+        std::string mode = "lt";  // functional | lt (at: not implemented, docs/TIMING.md)
+        double quantum_ns = 1000.0;   // LT only; see quantum_rule() for the feedback bound
         double clock_mhz = 1000.0;  // pipeline clock
+        bool allow_large_quantum = false;  // let quantum_ns exceed the shortest feedback loop
+        double watchdog_ms = 1800000.0;    // wall-clock bound of a frame (0: off)
+        double watchdog_sim_ns = 1e10;     // simulated-time bound of a frame (0: off)
+        double stall_ns = 1e6;             // no block progresses this long (simulated): a stall
+        double series_bin_ns = 1000.0;     // bin of the series.queue.* occupancy series
+        std::string debug_stall = "none";  // test hook: none | rasterizer | bus | rasterizer_spin
     } timing;
     struct Raster {
         uint32_t tile_width = 8, tile_height = 8;
@@ -80,6 +86,17 @@ struct Config {
     bool timed() const { return timing.mode != "functional"; }
     uint32_t tile_samples() const { return raster.tile_samples ? raster.tile_samples : scene.spp; }
 };
+
+// The shortest latency that closes a loop through simulated time (ns), or 0
+// when nothing does: the HiZ feedback path (hiz.algorithm=feedback) takes
+// hiz.feedback_latency_ns plus the HiZ test and one depth-unit cycle of the
+// tile that caused the message. Back-pressure between blocks is returned in
+// the call chain, so it puts no bound on the quantum.
+double shortest_loop_latency_ns(const Config& c);
+
+// The quantum rule (LT): quantum_ns <= shortest_loop_latency_ns unless
+// timing.allow_large_quantum; an InputError naming timing.quantum_ns otherwise.
+void check_quantum_rule(const Config& c, const std::string& file);
 
 // Defaults as JSON (the schema: every valid key with its type).
 nlohmann::json default_config_json();

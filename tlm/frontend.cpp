@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cstdio>
 
+#include "tlm/watchdog.h"
+
 namespace stochz {
 
 using namespace sc_core;
@@ -41,6 +43,8 @@ void GeometryFrontEnd::run() {
             sc_time delay = timed_ ? t - sc_time_stamp() : SC_ZERO_TIME;
             triangles_out.send(txn, delay);
             ++sent_;
+            StallNote::progress().store(sent_, std::memory_order_relaxed);
+            if (after_triangle) after_triangle();
             if (timed_) {
                 t = sc_time_stamp() + delay;  // accepted by the rasterizer
                 qk_.set(t - sc_time_stamp());
@@ -64,6 +68,7 @@ void GeometryFrontEnd::run() {
     }
     if (printed) std::fprintf(stderr, "\rstochz: %zu/%zu source triangles, flushing caches\n", total, total);
     frame_end_ = on_frame_end ? on_frame_end(timed_ ? t : sc_time_stamp()) : t;
+    finished_ = true;
 }
 
 void GeometryFrontEnd::report(nlohmann::json& st) const {

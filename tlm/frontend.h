@@ -29,6 +29,10 @@ public:
     // Called after the last triangle with the time it was accepted; returns
     // the end of the frame (after flushes).
     std::function<sc_time(const sc_time&)> on_frame_end;
+    // Called after every triangle was accepted (e.g. to drain per-tile logs).
+    std::function<void()> after_triangle;
+    uint64_t sent() const { return sent_; }
+    bool finished() const { return finished_; }
     // Keep the clipped triangles (for --dump triangles and the reference tests).
     void keep_triangles(std::vector<ClipTriangle>* out) { kept_ = out; }
     void set_progress(bool on) { progress_ = on; }
@@ -47,6 +51,7 @@ private:
     bool progress_ = false;
     sc_time frame_end_;
     uint64_t sent_ = 0, syncs_ = 0;
+    bool finished_ = false;
 };
 
 }  // namespace stochz

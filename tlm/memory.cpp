@@ -3,7 +3,9 @@
 #include <cmath>
 #include <cstring>
 
+#include "tlm/activity.h"
 #include "tlm/trace.h"
+#include "tlm/watchdog.h"
 
 namespace stochz {
 
@@ -83,9 +85,20 @@ MemoryBus::MemoryBus(sc_module_name name, const MemoryMap& map, uint32_t transac
     clients.register_b_transport(this, &MemoryBus::b_transport);
     clients.register_transport_dbg(this, &MemoryBus::transport_dbg);
     if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
+    if (timed_ && Activity::active()) {
+        Activity& a = *Activity::active();
+        act_queue_ = a.signal("bus.queue", Activity::Kind::Level, "bus");
+        act_busy_ = a.signal("bus.busy", Activity::Kind::Busy);
+        for (int k = 0; k < kStreams; ++k)
+            act_bytes_[k] = a.signal(std::string("bus.bytes_") + stream_name(Stream(k)), Activity::Kind::Counter);
+    }
 }
 
 void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
+    if (transactions_ >= stall_after_) {
+        StallNote::set("bus (request queue never drains: timing.debug_stall=bus)");
+        wait(never_);
+    }
     if (gp.get_data_length() != transaction_bytes_ || gp.get_address() % transaction_bytes_) {
         gp.set_response_status(tlm::TLM_BURST_ERROR_RESPONSE);
         return;
@@ -102,6 +115,12 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
         auto& ser = series_[int(s)];
         if (bin >= ser.size()) ser.resize(bin + 1, 0);
         ser[bin] += transaction_bytes_;
+        if (act_queue_ >= 0) {
+            Activity& a = *Activity::active();
+            a.interval(act_queue_, arrival, start);  // waiting for a bus slot
+            a.interval(act_busy_, start, start + slot_);
+            a.add(act_bytes_[int(s)], start + slot_, int32_t(transaction_bytes_));
+        }
         if (trace_ >= 0) {
             static const char* names[kStreams][2] = {{"depth R", "depth W"}, {"hiz R", "hiz W"}, {"tile table R", "tile table W"}};
             TraceRecorder::active()->complete(trace_, names[int(s)][gp.is_write() ? 1 : 0], start, start + slot_, gp.get_address());

@@ -60,6 +60,9 @@ public:
 
     MemoryBus(sc_core::sc_module_name name, const MemoryMap& map, uint32_t transaction_bytes,
               uint32_t bytes_per_cycle, double clock_mhz, bool timed);
+    // Test hook (timing.debug_stall=bus): after `after` transactions the
+    // request queue stops draining; the watchdog must stop the frame.
+    void debug_stall_after(uint64_t after) { stall_after_ = after; }
 
     uint64_t bytes(Stream s, bool write) const { return bytes_[int(s)][write ? 1 : 0]; }
     uint64_t total_bytes() const;
@@ -87,6 +90,9 @@ private:
     sc_time series_bin_ = sc_time(1, sc_core::SC_US);
     std::array<std::vector<uint64_t>, kStreams> series_;
     int trace_ = -1;
+    int act_queue_ = -1, act_busy_ = -1, act_bytes_[kStreams] = {-1, -1, -1};  // Activity signals
+    uint64_t stall_after_ = UINT64_MAX;
+    sc_core::sc_event never_;
 };
 
 }  // namespace stochz

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "tlm/activity.h"
 #include "tlm/trace.h"
+#include "tlm/watchdog.h"
 
 namespace stochz {
 
@@ -16,12 +18,28 @@ Rasterizer::Rasterizer(sc_module_name name, const Config& cfg, const SamplePatte
       format_(cfg.depth.format), timed_(cfg.timed()), clock_mhz_(cfg.timing.clock_mhz),
       samples_per_cycle_(cfg.raster.samples_per_cycle),
       setup_time_(cycles(cfg.raster.setup_cycles, cfg.timing.clock_mhz)),
-      pipe_(cfg.raster.fifo_depth, 1, cycles(1, cfg.timing.clock_mhz)) {
+      pipe_(cfg.raster.fifo_depth, 1, cycles(1, cfg.timing.clock_mhz)), debug_stall_(cfg.timing.debug_stall == "rasterizer" ? 1 : cfg.timing.debug_stall == "rasterizer_spin" ? 2 : 0),
+      fifo_depth_(cfg.raster.fifo_depth) {
     triangles_in.on_receive([this](TriangleTxn& t, sc_time& d) { on_triangle(t, d); });
     if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
+    if (timed_ && Activity::active()) {
+        act_fifo_ = Activity::active()->signal("rasterizer.fifo", Activity::Kind::Level, "rasterizer_fifo");
+        act_busy_ = Activity::active()->signal("rasterizer.busy", Activity::Kind::Busy);
+    }
 }
 
 void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
+    if (debug_stall_ && in_ >= fifo_depth_) {
+        // Test hook: the input FIFO fills and never drains. The sender's
+        // transport never returns; the watchdog must stop the frame.
+        if (debug_stall_ == 1) {
+            StallNote::set("rasterizer (input FIFO full and never drains: timing.debug_stall=rasterizer)");
+            wait(never_);
+        } else {
+            StallNote::set("rasterizer (spinning without returning to the kernel: timing.debug_stall=rasterizer_spin)");
+            for (volatile uint64_t spin = 0;; spin = spin + 1) {}
+        }
+    }
     const sc_time now = sc_time_stamp();
     const sc_time accepted = timed_ ? pipe_.accept(now + delay) : now;
     sc_time t = timed_ ? pipe_.issue(accepted, out_free_) + setup_time_ : now;
@@ -72,6 +90,10 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
         out_free_ = t;
         pipe_.retire(t);
         if (trace_ >= 0) TraceRecorder::active()->complete(trace_, "triangle", started, t, txn.id);
+        if (act_fifo_ >= 0) {
+            Activity::active()->interval(act_fifo_, accepted, started);  // waiting in the input FIFO
+            Activity::active()->interval(act_busy_, started, t);
+        }
     }
     delay = timed_ ? accepted - now : SC_ZERO_TIME;
 }

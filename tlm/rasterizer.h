@@ -4,6 +4,8 @@
 // `setup_cycles` a triangle and `samples_per_cycle` coverage tests a cycle;
 // a tile leaves when the HiZ unit's FIFO accepts it.
 #pragma once
+#include <string>
+
 #include <nlohmann/json.hpp>
 #include <systemc>
 
@@ -44,6 +46,10 @@ private:
     TileCoverage cov_;
     uint64_t in_ = 0, culled_ = 0, degenerate_ = 0, outside_ = 0, no_samples_ = 0;
     int trace_ = -1;
+    int act_fifo_ = -1, act_busy_ = -1;  // Activity signals (series.queue.rasterizer_fifo, VCD)
+    int debug_stall_ = 0;                // timing.debug_stall test hook: 1 rasterizer, 2 rasterizer_spin
+    uint32_t fifo_depth_;
+    sc_core::sc_event never_;            // what a stalled FIFO waits for
     uint64_t coverage_tests_ = 0, tiles_visited_ = 0, tiles_out_ = 0, samples_covered_ = 0;
 };
 

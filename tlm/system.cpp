@@ -1,8 +1,11 @@
 #include "tlm/system.h"
 
+#include <sys/resource.h>
+
 #include <chrono>
 #include <cstring>
 #include <memory>
+#include <sstream>
 
 #include "rtl_models/frontend_core.h"
 #include "rtl_models/hash.h"
@@ -15,7 +18,9 @@
 #include "tlm/line_access.h"
 #include "tlm/memory.h"
 #include "tlm/rasterizer.h"
+#include "tlm/activity.h"
 #include "tlm/trace.h"
+#include "tlm/watchdog.h"
 
 namespace stochz {
 
@@ -100,6 +105,9 @@ struct Top : sc_module {
     HizUnit hiz;
     Rasterizer raster;
     GeometryFrontEnd frontend;
+    Watchdog watchdog;
+    std::vector<DepthUnit::TileTiming> tile_log;  // drained after every triangle into the activity series
+    int act_tiles_ = -1;
 
     Top(sc_module_name n, const Scene& scene, const Config& cfg, const TileGeometry& g)
         : sc_module(n), geo(g), map(g, hiz_bytes_per_tile(cfg, g)), pattern(int(cfg.scene.spp), cfg.scene.seed),
@@ -113,7 +121,18 @@ struct Top : sc_module {
           tile_table_cache("tile_table_cache", cfg.cache.tile_table, cfg.timing.clock_mhz, cfg.timed(),
                            cfg.memory.transaction_bytes),
           depth_unit("depth_unit", cfg, map, pattern, geo), hiz("hiz", cfg, map),
-          raster("rasterizer", cfg, pattern, geo, globals), frontend("frontend", scene, cfg) {
+          raster("rasterizer", cfg, pattern, geo, globals), frontend("frontend", scene, cfg),
+          watchdog("watchdog",
+                   // A stall is no progress for longer than any quantum sync can hide it.
+                   max_t(sc_time(cfg.timing.stall_ns, SC_NS), 2 * sc_time(cfg.timing.quantum_ns, SC_NS)),
+                   sc_time(cfg.timing.watchdog_sim_ns, SC_NS),
+                   [this] { return frontend.sent() + bus.transactions() + memory.reads() + memory.writes(); },
+                   [this, total = scene.triangle_count()] {
+                       std::ostringstream o;
+                       o << "frontend sent " << frontend.sent() << " triangles (scene: " << total
+                         << " source triangles), bus moved " << bus.transactions() << " transactions";
+                       return o.str();
+                   }) {
         frontend.triangles_out.bind(raster.triangles_in);
         raster.tiles_out.bind(hiz.tiles_in);
         hiz.tiles_out.bind(depth_unit.tiles_in);
@@ -143,8 +162,24 @@ struct Top : sc_module {
             sc_time end = depth_cache.flush(t);
             end = max_t(end, hiz_cache.flush(t));
             end = max_t(end, tile_table_cache.flush(t));
+            drain_tile_log();
+            watchdog.frame_done();
             return end;
         };
+        if (cfg.timing.debug_stall == "bus") bus.debug_stall_after(64);
+        if (cfg.timed() && Activity::active()) {
+            // Depth-unit tiles in flight: from issue to the last write of each tile.
+            act_tiles_ = Activity::active()->signal("depth_unit.tiles_in_flight", Activity::Kind::Level,
+                                                    "depth_unit_tiles_in_flight");
+            depth_unit.record_timing(&tile_log);
+            frontend.after_triangle = [this] { drain_tile_log(); };
+        }
+    }
+
+    void drain_tile_log() {
+        if (act_tiles_ < 0) return;
+        for (const auto& t : tile_log) Activity::active()->interval(act_tiles_, t.issue, t.done);
+        tile_log.clear();
     }
 
     static void debug_read(CacheBlock& cache, uint64_t addr, uint8_t* line) {
@@ -187,6 +222,11 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     std::unique_ptr<TraceRecorder> trace;
     if (opt.trace_max_events && cfg.timed()) trace = std::make_unique<TraceRecorder>(opt.trace_max_events);
     TraceRecorder::set_active(trace.get());
+    std::unique_ptr<Activity> activity;
+    if (cfg.timed()) activity = std::make_unique<Activity>(sc_time(cfg.timing.series_bin_ns, SC_NS), opt.vcd_max_events);
+    Activity::set_active(activity.get());
+    StallNote::set(nullptr);
+    StallNote::progress().store(0);
     FrameResult r;
     r.width = geo.width;
     r.height = geo.height;
@@ -195,9 +235,23 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     if (opt.keep_triangles) top->frontend.keep_triangles(&r.triangles);
     if (opt.record_decisions) top->hiz.record_decisions(&r.decisions);
     top->frontend.set_progress(opt.progress);
-    sc_start();
+    {
+        WallWatchdog wall(cfg.timing.watchdog_ms, [] { return std::string("the frame is still running"); });
+        sc_start();
+    }
     TraceRecorder::set_active(nullptr);
+    Activity::set_active(nullptr);
+    if (top->watchdog.tripped() || !top->frontend.finished()) {
+        std::string m = top->watchdog.tripped() ? top->watchdog.message()
+                                                : std::string("stall: the kernel ran out of events at ") +
+                                                      std::to_string(sc_time_stamp().to_seconds() * 1e9) +
+                                                      " ns with the frame unfinished; blocked: " +
+                                                      (StallNote::get() ? StallNote::get() : "unknown");
+        (void)top.release();  // its front-end thread is still suspended inside a block: never destroy it
+        throw StallError(m);
+    }
     if (trace) r.trace_json = trace->json();
+    if (activity && opt.vcd_max_events) r.vcd = activity->vcd();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
     // Read the depth buffer back from memory through the tile table and the codec.
@@ -293,6 +347,9 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     top->tile_table_cache.report(flat, "cache.tile_table");
     top->bus.report(flat);
     top->memory.report(flat);
+    if (activity) activity->report(flat);
+    struct rusage ru;
+    if (getrusage(RUSAGE_SELF, &ru) == 0) flat["frame.peak_rss_kb"] = uint64_t(ru.ru_maxrss);  // Linux: kB
     flat["depth_buffer.format"] = format_name(cfg.depth.format);
     flat["depth_buffer.hash"] = r.hash;
     r.stats = nest_dotted(flat);

@@ -11,7 +11,8 @@
 //                                       '----> MemoryBus <-------'
 //                                                  |
 //                                                Memory
-// SystemC elaborates once a process: call run_frame at most once.
+// SystemC elaborates once a process: call run_frame at most once. A frame
+// that stops making progress throws StallError (tlm/watchdog.h).
 #pragma once
 #include <string>
 #include <vector>
@@ -30,6 +31,7 @@ struct RunOptions {
     bool record_decisions = false;
     bool progress = false;
     size_t trace_max_events = 0;  // > 0: record the transaction timeline (--trace perfetto)
+    size_t vcd_max_events = 0;    // > 0: record signal changes for trace.vcd (--trace vcd)
 };
 
 struct FrameResult {
@@ -43,6 +45,7 @@ struct FrameResult {
     nlohmann::json stats;                       // nested, every stats.json key
     std::string hash;
     std::string trace_json;                     // with RunOptions::trace_max_events
+    std::string vcd;                            // with RunOptions::vcd_max_events
 };
 
 // The tile layout of a frame: size, tiles, sample groups (with the pattern's strata).
