@@ -1,0 +1,367 @@
+// Timing modes and the timing machinery (docs/TIMING.md): the same depth
+// buffer and bytes in every mode and quantum, the quantum rule, the stall
+// watchdog, the queue-occupancy series, the VCD trace, `stochz bench`, and
+// frame times that respond to bandwidth and latency in the right direction
+// (directions and bounds, never hard-coded times).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <map>
+#include <sstream>
+
+#include "testbench/system/cli_util.h"
+
+using namespace stochz_test;
+namespace fs = std::filesystem;
+
+namespace {
+
+CliRun run_scene(const std::string& scene, const std::string& extra, const std::string& more_flags = "") {
+    std::string out = temp_dir("timing");
+    CliRun r = run_cli("run --quiet --scene " + quote(scene_path(scene)) + " --out " + out + " " + more_flags + " " + extra,
+                       out);
+    fs::remove_all(out);
+    return r;
+}
+
+const char* kSmall = "--set scene.width=480 --set scene.height=270 ";
+
+double sim_ns(const CliRun& r) { return r.stats["frame"]["simulated_ns"].get<double>(); }
+
+}  // namespace
+
+TEST(TimingModes, SameDepthBufferAndBytesInEveryModeAndQuantum) {
+    for (const char* scene : {"default.json", "chess_motion.json", "chess_defocus.json"}) {
+        const std::string small = std::string(scene) == "default.json" ? "" : kSmall;
+        CliRun f = run_scene(scene, small + "--set timing.mode=functional");
+        ASSERT_EQ(f.rc, 0) << f.err;
+        for (const char* lt : {"--set timing.quantum_ns=10", "--set timing.quantum_ns=1000",
+                               "--set timing.quantum_ns=100000"}) {
+            CliRun l = run_scene(scene, small + lt);
+            ASSERT_EQ(l.rc, 0) << l.err;
+            EXPECT_EQ(l.stats["depth_buffer"]["hash"], f.stats["depth_buffer"]["hash"]) << scene << " " << lt;
+            EXPECT_EQ(l.stats["memory"]["bytes"], f.stats["memory"]["bytes"]) << scene << " " << lt;
+            EXPECT_EQ(l.stats["memory"]["transactions"], f.stats["memory"]["transactions"]) << scene << " " << lt;
+            EXPECT_GT(sim_ns(l), 0.0);
+        }
+    }
+}
+
+TEST(TimingModes, ApproximatelyTimedIsRejectedAsNotImplemented) {
+    std::string out = temp_dir("at");
+    CliRun r = run_cli("run --quiet --set timing.mode=at --out " + out, out);
+    EXPECT_EQ(r.rc, 2) << r.err;
+    EXPECT_NE(r.err.find("timing.mode"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("not implemented"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+}
+
+// The quantum may not exceed the shortest loop closed through simulated
+// time: feedback latency + the HiZ test (latency_cycles) + one depth-unit cycle.
+TEST(TimingModes, QuantumRule) {
+    auto run = [](const std::string& sets) { return run_scene("default.json", sets); };
+    // Defaults: 100 ns + (4 + 1) cycles at 1000 MHz = 105 ns.
+    CliRun too_large = run("--set hiz.algorithm=feedback --set timing.quantum_ns=1000");
+    EXPECT_EQ(too_large.rc, 2);
+    EXPECT_NE(too_large.err.find("timing.quantum_ns"), std::string::npos) << too_large.err;
+    EXPECT_EQ(too_large.err.find('\n'), too_large.err.size() - 1) << "one line: " << too_large.err;
+    EXPECT_NE(too_large.err.find("105"), std::string::npos) << "names the loop latency: " << too_large.err;
+    // Just above and at the bound, with the HiZ latency and clock taken into account.
+    EXPECT_EQ(run("--set hiz.algorithm=feedback --set timing.quantum_ns=105.5").rc, 2);
+    EXPECT_EQ(run("--set hiz.algorithm=feedback --set timing.quantum_ns=105").rc, 0);
+    EXPECT_EQ(run("--set hiz.algorithm=feedback --set hiz.latency_cycles=10 --set timing.clock_mhz=500 "
+                  "--set timing.quantum_ns=122").rc, 0);  // 100 + 11 x 2 ns
+    EXPECT_EQ(run("--set hiz.algorithm=feedback --set hiz.latency_cycles=10 --set timing.clock_mhz=500 "
+                  "--set timing.quantum_ns=123").rc, 2);
+    // Asked for explicitly: allowed.
+    CliRun allowed = run("--set hiz.algorithm=feedback --set timing.quantum_ns=1000 --set timing.allow_large_quantum=true");
+    ASSERT_EQ(allowed.rc, 0) << allowed.err;
+    EXPECT_EQ(allowed.stats["config"]["timing"]["quantum_ns"].get<double>(), 1000.0);
+    // No quantum given: the default is lowered to the loop, and stats.json says so.
+    CliRun dflt = run("--set hiz.algorithm=feedback");
+    ASSERT_EQ(dflt.rc, 0) << dflt.err;
+    EXPECT_DOUBLE_EQ(dflt.stats["config"]["timing"]["quantum_ns"].get<double>(), 105.0);
+    // ... and never raised: a long loop keeps the 1 us default.
+    CliRun longloop = run("--set hiz.algorithm=feedback --set hiz.feedback_latency_ns=3000");
+    ASSERT_EQ(longloop.rc, 0) << longloop.err;
+    EXPECT_EQ(longloop.stats["config"]["timing"]["quantum_ns"].get<double>(), 1000.0);
+    // No loop closes through time without timed feedback; functional has no quantum.
+    EXPECT_EQ(run("--set hiz.algorithm=forward --set timing.quantum_ns=1000000").rc, 0);
+    EXPECT_EQ(run("--set hiz.algorithm=instant_feedback --set timing.quantum_ns=1000000").rc, 0);
+    EXPECT_EQ(run("--set hiz.algorithm=feedback --set timing.mode=functional --set timing.quantum_ns=1000000").rc, 0);
+    // The auto-lowered quantum gives the same result as an explicit large one (the loop is
+    // computed in the call chain here), so the rule costs wall time, not accuracy.
+    EXPECT_EQ(dflt.stats["depth_buffer"]["hash"], allowed.stats["depth_buffer"]["hash"]);
+    EXPECT_EQ(dflt.stats["hiz"]["tiles_culled"], allowed.stats["hiz"]["tiles_culled"]);
+}
+
+// A stalled block must end the run with exit 1 and a message naming it, quickly.
+TEST(TimingModes, WatchdogNamesTheBlockedModule) {
+    struct Case { std::string sets, must_name, reason; };
+    const std::vector<Case> cases = {
+        {"--set timing.debug_stall=rasterizer", "rasterizer", "no progress"},
+        {"--set timing.debug_stall=rasterizer --set timing.mode=functional", "rasterizer", "no progress"},
+        {"--set timing.debug_stall=bus", "bus", "no progress"},
+        {"--set timing.watchdog_sim_ns=10000", "timing.watchdog_sim_ns", "simulated time"},
+        {"--set timing.debug_stall=rasterizer_spin --set timing.watchdog_ms=300", "rasterizer", "timing.watchdog_ms"},
+    };
+    for (const auto& c : cases) {
+        std::string out = temp_dir("stall");
+        auto t0 = std::chrono::steady_clock::now();
+        CliRun r = run_cli("run --quiet --out " + out + " " + c.sets, out);
+        double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        EXPECT_EQ(r.rc, 1) << c.sets << ": " << r.err;
+        EXPECT_NE(r.err.find("stall"), std::string::npos) << c.sets << ": " << r.err;
+        EXPECT_NE(r.err.find(c.must_name), std::string::npos) << c.sets << ": " << r.err;
+        EXPECT_NE(r.err.find(c.reason), std::string::npos) << c.sets << ": " << r.err;
+        EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
+        EXPECT_FALSE(fs::exists(out + "/stats.json")) << "a stalled frame writes no results";
+        EXPECT_LT(wall, 20.0) << c.sets;
+        fs::remove_all(out);
+    }
+    // The blocked-module message comes from the block itself, not a guess.
+    std::string out = temp_dir("stall");
+    CliRun r = run_cli("run --quiet --out " + out + " --set timing.debug_stall=bus", out);
+    EXPECT_NE(r.err.find("blocked: bus"), std::string::npos) << r.err;
+    fs::remove_all(out);
+}
+
+TEST(TimingModes, QueueOccupancySeries) {
+    auto series = [](const std::string& sets) {
+        CliRun r = run_scene("large_terrain.json", kSmall + sets);
+        EXPECT_EQ(r.rc, 0) << r.err;
+        return r.stats;
+    };
+    auto s8 = series("");
+    const auto& q = s8["series"]["queue"];
+    const double bin = q["bin_ns"].get<double>();
+    EXPECT_EQ(bin, 1000.0);
+    const double frame = s8["frame"]["simulated_ns"].get<double>();
+    auto max_of = [](const nlohmann::json& v) {
+        double m = 0;
+        for (auto& x : v) m = std::max(m, x.get<double>());
+        return m;
+    };
+    for (const char* k : {"rasterizer_fifo", "depth_unit_tiles_in_flight", "bus"}) {
+        ASSERT_TRUE(q.contains(k)) << k;
+        const auto& v = q[k];
+        EXPECT_GT(v.size(), 0u) << k;
+        EXPECT_LE(double(v.size() - 1) * bin, frame) << k << ": no bin starts after the frame";
+        for (auto& x : v) EXPECT_GE(x.get<double>(), 0.0) << k;
+    }
+    // Mean occupancy never exceeds the structure's capacity.
+    EXPECT_LE(max_of(q["rasterizer_fifo"]), s8["config"]["raster"]["fifo_depth"].get<double>());
+    EXPECT_LE(max_of(q["depth_unit_tiles_in_flight"]), s8["config"]["ztest"]["tiles_in_flight"].get<double>() + 1e-9);
+    EXPECT_GT(max_of(q["depth_unit_tiles_in_flight"]), 1.0) << "tiles overlap with 8 in flight";
+    auto s1 = series("--set ztest.tiles_in_flight=1");
+    EXPECT_LE(max_of(s1["series"]["queue"]["depth_unit_tiles_in_flight"]), 1.0 + 1e-9);
+    // A narrow bus queues more requests on average.
+    auto narrow = series("--set memory.bytes_per_cycle=2");
+    auto mean = [](const nlohmann::json& v) {
+        double s = 0;
+        for (auto& x : v) s += x.get<double>();
+        return v.empty() ? 0.0 : s / double(v.size());
+    };
+    EXPECT_GT(mean(narrow["series"]["queue"]["bus"]), mean(q["bus"]));
+    // Functional runs have no time, so no series.
+    CliRun f = run_scene("default.json", "--set timing.mode=functional");
+    EXPECT_FALSE(f.stats.contains("series")) << f.stats.dump().substr(0, 200);
+}
+
+// trace.vcd parses as VCD: header, one $var per signal, increasing
+// timestamps, well-formed values; the bus byte counters end at stats.json's bytes.
+TEST(TimingModes, VcdTraceParsesAndAgreesWithStats) {
+    std::string out = temp_dir("vcd");
+    CliRun r = run_cli("run --quiet --trace vcd --out " + out, out);
+    ASSERT_EQ(r.rc, 0) << r.err;
+    std::istringstream in(slurp(out + "/trace.vcd"));
+    std::string line;
+    bool timescale = false, enddefs = false;
+    std::map<std::string, std::string> var_of;  // id -> name
+    std::map<std::string, int> width;
+    int depth = 0;
+    while (std::getline(in, line)) {
+        std::istringstream w(line);
+        std::string kw;
+        w >> kw;
+        if (kw == "$timescale") timescale = line.find("ps") != std::string::npos || line.find("fs") != std::string::npos;
+        if (kw == "$scope") ++depth;
+        if (kw == "$upscope") --depth;
+        if (kw == "$var") {
+            std::string type, id, name, end;
+            int bits;
+            w >> type >> bits >> id >> name >> end;
+            EXPECT_EQ(end, "$end") << line;
+            EXPECT_TRUE(type == "wire" || type == "integer") << line;
+            EXPECT_EQ(var_of.count(id), 0u) << "duplicate id " << line;
+            var_of[id] = name;
+            width[id] = bits;
+        }
+        if (kw == "$enddefinitions") { enddefs = true; break; }
+    }
+    ASSERT_TRUE(timescale);
+    ASSERT_TRUE(enddefs);
+    EXPECT_EQ(depth, 0) << "balanced $scope/$upscope";
+    for (const char* n : {"queue", "busy", "bytes_depth", "bytes_hiz", "bytes_tile_table", "tiles_in_flight", "fifo"}) {
+        bool found = false;
+        for (auto& kv : var_of) found = found || kv.second == n;
+        EXPECT_TRUE(found) << n;
+    }
+    long long last_t = -1;
+    size_t changes = 0;
+    std::map<std::string, unsigned long long> value;
+    while (std::getline(in, line)) {
+        if (line.empty() || line == "$dumpvars" || line == "$end") continue;
+        if (line[0] == '#') {
+            long long t = std::stoll(line.substr(1));
+            EXPECT_GT(t, last_t) << "timestamps increase";
+            last_t = t;
+            continue;
+        }
+        ++changes;
+        std::string id;
+        unsigned long long v;
+        if (line[0] == 'b') {
+            auto sp = line.find(' ');
+            ASSERT_NE(sp, std::string::npos) << line;
+            std::string bits = line.substr(1, sp - 1);
+            ASSERT_EQ(bits.find_first_not_of("01"), std::string::npos) << line;
+            ASSERT_LE(int(bits.size()), width[line.substr(sp + 1)]) << line;
+            v = std::stoull(bits, nullptr, 2);
+            id = line.substr(sp + 1);
+        } else {
+            ASSERT_TRUE(line[0] == '0' || line[0] == '1') << line;
+            id = line.substr(1);
+            v = (unsigned long long)(line[0] - '0');
+            EXPECT_EQ(width[id], 1) << line;
+        }
+        ASSERT_EQ(var_of.count(id), 1u) << "undeclared id: " << line;
+        value[id] = v;
+    }
+    EXPECT_GT(changes, 100u);
+    EXPECT_GT(last_t, 0);
+    // Final levels are 0 (everything retired); byte counters equal the bus's bytes per stream.
+    const auto& b = r.stats["memory"]["bytes"];
+    for (auto& kv : var_of) {
+        const std::string& n = kv.second;
+        if (n == "bytes_depth")
+            EXPECT_EQ(value[kv.first], b["depth_read"].get<uint64_t>() + b["depth_write"].get<uint64_t>());
+        else if (n == "bytes_hiz")
+            EXPECT_EQ(value[kv.first], b["hiz_read"].get<uint64_t>() + b["hiz_write"].get<uint64_t>());
+        else if (n == "bytes_tile_table")
+            EXPECT_EQ(value[kv.first], b["tile_table_read"].get<uint64_t>() + b["tile_table_write"].get<uint64_t>());
+        else
+            EXPECT_EQ(value[kv.first], 0u) << n << " ends at 0";
+    }
+    // The last change is no later than the end of the frame (ps).
+    EXPECT_LE(double(last_t), r.stats["frame"]["simulated_ns"].get<double>() * 1000.0 + 0.5);
+    fs::remove_all(out);
+    // Functional runs have no time to trace.
+    std::string out2 = temp_dir("vcd");
+    CliRun f = run_cli("run --quiet --trace vcd --set timing.mode=functional --out " + out2, out2);
+    EXPECT_EQ(f.rc, 2);
+    fs::remove_all(out2);
+}
+
+TEST(TimingModes, BenchRunsEveryModeAsChildProcesses) {
+    std::string out = temp_dir("bench");
+    CliRun r = run_cli("bench --quiet --scene " + quote(scene_path("default.json")) + " --quanta 10,1000 --out " + out);
+    ASSERT_EQ(r.rc, 0) << r.err;
+    EXPECT_NE(r.out.find("frame_err%"), std::string::npos) << r.out;
+    auto j = nlohmann::json::parse(slurp(out + "/bench.json"));
+    EXPECT_EQ(j["hiz_algorithm"], "feedback");
+    EXPECT_TRUE(j["same_depth_buffer_hash"].get<bool>());
+    ASSERT_EQ(j["runs"].size(), 3u);
+    EXPECT_EQ(j["runs"][0]["mode"], "functional");
+    EXPECT_EQ(j["runs"][1]["quantum_ns"].get<double>(), 10.0);
+    EXPECT_EQ(j["runs"][2]["quantum_ns"].get<double>(), 1000.0);
+    EXPECT_EQ(j["reference"], "lt_q10");
+    EXPECT_EQ(j["runs"][1]["frame_time_error_pct"].get<double>(), 0.0) << "the reference against itself";
+    for (auto& run : j["runs"]) {
+        EXPECT_GT(run["wall_s"].get<double>(), 0.0);
+        EXPECT_EQ(run["hash"], j["runs"][0]["hash"]);
+        // Each child's own stats.json is kept.
+        EXPECT_TRUE(fs::exists(out + "/" + run["name"].get<std::string>() + "/stats.json"));
+    }
+    EXPECT_GT(j["runs"][2]["simulated_ns"].get<double>(), 0.0);
+    // The 1 us run was allowed past the quantum rule (105 ns loop) by the bench itself.
+    auto st = nlohmann::json::parse(slurp(out + "/lt_q1000/stats.json"));
+    EXPECT_EQ(st["config"]["timing"]["quantum_ns"].get<double>(), 1000.0);
+    std::string svg = slurp(out + "/bench.svg");
+    EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+    EXPECT_NE(svg.find("</svg>"), std::string::npos);
+    EXPECT_NE(svg.find("polyline"), std::string::npos);
+    fs::remove_all(out);
+    CliRun bad = run_cli("bench --quanta 10,abc --out " + out);
+    EXPECT_EQ(bad.rc, 2);
+    EXPECT_NE(bad.err.find("--quanta"), std::string::npos) << bad.err;
+    CliRun badscene = run_cli("bench --scene /nonexistent.json --quanta 10 --out " + out);
+    EXPECT_EQ(badscene.rc, 2) << badscene.err;
+    EXPECT_NE(badscene.err.find("/nonexistent.json"), std::string::npos) << badscene.err;
+    fs::remove_all(out);
+}
+
+// A bandwidth-bound configuration: the bus saturates (busy fraction near 1),
+// the frame time grows as bytes_per_cycle falls, and never beats the bytes
+// moved divided by the bus bandwidth.
+TEST(TimingModes, BandwidthBoundFrameSaturatesTheBus) {
+    double prev = 0;
+    for (int bpc : {32, 4, 2, 1}) {
+        CliRun r = run_scene("large_terrain.json", kSmall + std::string("--set memory.bytes_per_cycle=") + std::to_string(bpc));
+        ASSERT_EQ(r.rc, 0) << r.err;
+        const double t = sim_ns(r);
+        EXPECT_GT(t, prev) << bpc << " bytes/cycle";
+        prev = t;
+        // Each 64-byte transaction takes ceil(64 / bpc) cycles of the 1000 MHz memory clock.
+        const double slot_ns = double((64 + bpc - 1) / bpc);
+        const double transfer_ns = r.stats["memory"]["transactions"].get<double>() * slot_ns;
+        EXPECT_GE(t, transfer_ns) << bpc;
+        EXPECT_DOUBLE_EQ(r.stats["memory"]["bus_busy_ns"].get<double>(), transfer_ns) << bpc;
+        const double busy = r.stats["memory"]["bus_busy_ns"].get<double>() / t;
+        if (bpc == 32) EXPECT_LT(busy, 0.5) << "the default bus is not the bottleneck";
+        if (bpc == 1) EXPECT_GT(busy, 0.6);
+    }
+    // Without memory latency the HiZ unit's in-order cache misses stop
+    // throttling the stream and the bus is the only limit: busy ~93% measured.
+    CliRun sat = run_scene("large_terrain.json", kSmall + std::string("--set memory.bytes_per_cycle=1 --set memory.latency_ns=0"));
+    ASSERT_EQ(sat.rc, 0) << sat.err;
+    EXPECT_GT(sat.stats["memory"]["bus_busy_ns"].get<double>() / sim_ns(sat), 0.85) << "saturated bus";
+    // ... and the per-microsecond bytes reach the bus's capacity (1000 B a bin, +1 transaction
+    // for a slot starting at the bin's end).
+    double peak = 0;
+    const auto& ser = sat.stats["memory"]["series"];
+    for (size_t i = 0; i < ser["depth_bytes"].size(); ++i) {
+        double b = ser["depth_bytes"][i].get<double>();
+        if (i < ser["hiz_bytes"].size()) b += ser["hiz_bytes"][i].get<double>();
+        if (i < ser["tile_table_bytes"].size()) b += ser["tile_table_bytes"][i].get<double>();
+        peak = std::max(peak, b);
+    }
+    EXPECT_GE(peak, 960.0);
+    EXPECT_LE(peak, 1000.0 + 64.0);
+}
+
+// A latency-bound configuration (one tile in flight): halving the memory
+// latency shortens the frame, and by more than with eight tiles in flight,
+// whose overlapping fetches hide latency.
+TEST(TimingModes, LatencyBoundFrameRespondsToLatency) {
+    auto t = [](int tif, int lat) {
+        CliRun r = run_scene("large_terrain.json", kSmall + std::string("--set ztest.tiles_in_flight=") + std::to_string(tif) +
+                                                       " --set memory.latency_ns=" + std::to_string(lat));
+        EXPECT_EQ(r.rc, 0) << r.err;
+        return sim_ns(r);
+    };
+    const double one_slow = t(1, 400), one_fast = t(1, 200), eight_slow = t(8, 400), eight_fast = t(8, 200);
+    EXPECT_LT(one_fast, one_slow);
+    EXPECT_LE(eight_fast, eight_slow);
+    EXPECT_LT(eight_slow, one_slow) << "overlap hides latency";
+    EXPECT_GT(one_slow - one_fast, eight_slow - eight_fast) << "one tile in flight is more latency-bound";
+    // With the DRAM model too: one tile in flight on a slow DDR4 part is slower than HBM2's.
+    CliRun ddr = run_scene("large_terrain.json", kSmall + std::string("--set ztest.tiles_in_flight=1 --set memory.model=ddr4_2400"));
+    CliRun hbm = run_scene("large_terrain.json", kSmall + std::string("--set ztest.tiles_in_flight=1 --set memory.model=hbm2"));
+    ASSERT_EQ(ddr.rc, 0) << ddr.err;
+    ASSERT_EQ(hbm.rc, 0) << hbm.err;
+    EXPECT_EQ(ddr.stats["depth_buffer"]["hash"], hbm.stats["depth_buffer"]["hash"]);
+    EXPECT_EQ(ddr.stats["memory"]["bytes"], hbm.stats["memory"]["bytes"]);
+    EXPECT_GT(ddr.stats["memory"]["dram"]["mean_latency_ns"].get<double>(), 0.0);
+    EXPECT_NE(sim_ns(ddr), sim_ns(hbm)) << "the DRAM part's timing reaches the frame time";
+}
