@@ -1,0 +1,148 @@
+#include "tlm/at_bus.h"
+
+#include <cstring>
+
+namespace stochz {
+
+using namespace sc_core;
+
+AtMemoryBus::AtMemoryBus(sc_module_name name, uint64_t bytes, sc_time slot, sc_time read_latency)
+    : sc_module(name), clients("clients"), store_(bytes, 0), slot_(slot), latency_(read_latency),
+      req_peq_(this, &AtMemoryBus::req_cb), resp_peq_(this, &AtMemoryBus::resp_cb) {
+    clients.register_nb_transport_fw(this, &AtMemoryBus::nb_transport_fw);
+    SC_HAS_PROCESS(AtMemoryBus);
+    SC_METHOD(grant);
+    sensitive << grant_ev_;
+    dont_initialize();
+    SC_METHOD(slot_end);
+    sensitive << slot_end_ev_;
+    dont_initialize();
+}
+
+tlm::tlm_sync_enum AtMemoryBus::nb_transport_fw(int id, tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph,
+                                                 sc_time& d) {
+    if (ph == tlm::BEGIN_REQ) {
+        id_of_[&gp] = id;
+        arrival_[&gp] = sc_time_stamp() + d;
+        req_peq_.notify(gp, ph, d);
+        return tlm::TLM_ACCEPTED;
+    }
+    if (ph == tlm::END_RESP) {
+        req_peq_.notify(gp, ph, d);
+        return tlm::TLM_COMPLETED;
+    }
+    SC_REPORT_FATAL(name(), "unexpected phase on the forward path");
+    return tlm::TLM_COMPLETED;
+}
+
+void AtMemoryBus::req_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase& ph) {
+    if (ph == tlm::BEGIN_REQ) {
+        waiting_.push_back({&gp, id_of_[&gp], seq_++});
+        if (waiting_.size() > max_waiting_) max_waiting_ = waiting_.size();
+        // Arbitrate a delta later, once every request of this instant has arrived.
+        grant_ev_.notify(SC_ZERO_TIME);
+        return;
+    }
+    // END_RESP: that initiator's response channel is free again.
+    const int id = id_of_[&gp];
+    resp_busy_[size_t(id)] = false;
+    send_resp(id);
+}
+
+void AtMemoryBus::grant() {
+    if (in_slot_ || waiting_.empty()) return;
+    // Earliest arrival; ties round-robin after the last initiator granted.
+    const int n = int(clients.size());
+    size_t best = 0;
+    for (size_t i = 1; i < waiting_.size(); ++i) {
+        const sc_time ai = arrival_[waiting_[i].gp], ab = arrival_[waiting_[best].gp];
+        if (ai < ab) { best = i; continue; }
+        if (ai > ab) continue;
+        auto rank = [&](int id) { return (id - last_id_ - 1 + 2 * n) % n; };
+        if (rank(waiting_[i].id) < rank(waiting_[best].id)) best = i;
+    }
+    Req r = waiting_[best];
+    waiting_.erase(waiting_.begin() + long(best));
+    in_slot_ = r.gp;
+    last_id_ = r.id;
+    ++granted_;
+    busy_ += slot_;
+    tlm::tlm_generic_payload& gp = *r.gp;
+    const uint64_t a = gp.get_address(), len = gp.get_data_length();
+    if (a + len > store_.size() || a + len < a) {
+        gp.set_response_status(tlm::TLM_ADDRESS_ERROR_RESPONSE);
+    } else {
+        if (gp.is_read()) std::memcpy(gp.get_data_ptr(), &store_[a], len);
+        else std::memcpy(&store_[a], gp.get_data_ptr(), len);
+        gp.set_response_status(tlm::TLM_OK_RESPONSE);
+    }
+    tlm::tlm_phase ph = tlm::END_REQ;
+    sc_time d = SC_ZERO_TIME;
+    clients[r.id]->nb_transport_bw(gp, ph, d);
+    slot_end_ev_.notify(slot_);
+}
+
+void AtMemoryBus::slot_end() {
+    tlm::tlm_generic_payload* gp = in_slot_;
+    in_slot_ = nullptr;
+    resp_peq_.notify(*gp, tlm::BEGIN_RESP, gp->is_read() ? latency_ : SC_ZERO_TIME);
+    grant_ev_.notify(SC_ZERO_TIME);
+}
+
+void AtMemoryBus::resp_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase&) {
+    const int id = id_of_[&gp];
+    if (resp_q_.size() <= size_t(id)) {
+        resp_q_.resize(size_t(id) + 1);
+        resp_busy_.resize(size_t(id) + 1, false);
+    }
+    resp_q_[size_t(id)].push_back(&gp);
+    send_resp(id);
+}
+
+void AtMemoryBus::send_resp(int id) {
+    auto& q = resp_q_[size_t(id)];
+    while (!resp_busy_[size_t(id)] && !q.empty()) {
+        tlm::tlm_generic_payload* gp = q.front();
+        q.pop_front();
+        tlm::tlm_phase ph = tlm::BEGIN_RESP;
+        sc_time d = SC_ZERO_TIME;
+        tlm::tlm_sync_enum s = clients[id]->nb_transport_bw(*gp, ph, d);
+        if (s == tlm::TLM_ACCEPTED) resp_busy_[size_t(id)] = true;  // until END_RESP
+        // TLM_COMPLETED, or TLM_UPDATED with END_RESP: the channel is free at once.
+    }
+}
+
+AtBridge::AtBridge(sc_module_name name) : sc_module(name), target("target"), initiator("initiator") {
+    target.register_b_transport(this, &AtBridge::b_transport);
+    initiator.register_nb_transport_bw(this, &AtBridge::nb_transport_bw);
+}
+
+void AtBridge::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
+    // No temporal decoupling on the AT side: first reach the annotated time.
+    if (delay > SC_ZERO_TIME) wait(delay);
+    delay = SC_ZERO_TIME;
+    tlm::tlm_phase ph = tlm::BEGIN_REQ;
+    sc_time d = SC_ZERO_TIME;
+    tlm::tlm_sync_enum s = initiator->nb_transport_fw(gp, ph, d);
+    if (s == tlm::TLM_COMPLETED) {
+        if (d > SC_ZERO_TIME) wait(d);
+        return;
+    }
+    if (s != tlm::TLM_ACCEPTED) SC_REPORT_FATAL(name(), "unsupported return path from the AT target");
+    wait(begin_resp_);  // END_REQ comes first; the transaction is over at BEGIN_RESP
+}
+
+tlm::tlm_sync_enum AtBridge::nb_transport_bw(tlm::tlm_generic_payload&, tlm::tlm_phase& ph, sc_time& d) {
+    if (ph == tlm::END_REQ) {
+        end_req_.notify(d);
+        return tlm::TLM_ACCEPTED;
+    }
+    if (ph == tlm::BEGIN_RESP) {
+        begin_resp_.notify(d);
+        return tlm::TLM_COMPLETED;  // END_RESP implied
+    }
+    SC_REPORT_FATAL(name(), "unexpected phase on the backward path");
+    return tlm::TLM_COMPLETED;
+}
+
+}  // namespace stochz

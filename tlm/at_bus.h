@@ -1,0 +1,87 @@
+// Approximately-timed memory bus and memory (issue 6's port protocol, as a
+// block; not yet wired into the pipeline: docs/TIMING.md says why).
+//
+// Base protocol, four phases, no temporal decoupling:
+//   BEGIN_REQ  (initiator -> bus, may carry a delay): enters the request PEQ
+//              at now + delay, then waits in the arbiter
+//   END_REQ    (bus -> initiator) when the bus grants the data slot: the port
+//              takes a new request only when it is free (back-pressure: an
+//              initiator may not send its next BEGIN_REQ before END_REQ)
+//   BEGIN_RESP (bus -> initiator) at the slot's end for a write (posted), at
+//              slot end + the memory's read latency for a read; one response
+//              in flight per initiator, later ones wait for END_RESP
+//   END_RESP   (initiator -> bus), or TLM_COMPLETED on BEGIN_RESP
+// Arbitration: the earliest request in simulated time; ties between
+// initiators round-robin after the last one granted. Data moves at the
+// grant, so memory contents follow grant order.
+#pragma once
+#include <deque>
+#include <unordered_map>
+#include <vector>
+
+#include <systemc>
+#include <tlm>
+#include <tlm_utils/multi_passthrough_target_socket.h>
+#include <tlm_utils/peq_with_cb_and_phase.h>
+#include <tlm_utils/simple_initiator_socket.h>
+#include <tlm_utils/simple_target_socket.h>
+
+#include "tlm/timing.h"
+
+namespace stochz {
+
+class AtMemoryBus : public sc_core::sc_module {
+public:
+    tlm_utils::multi_passthrough_target_socket<AtMemoryBus> clients;
+
+    // slot: one transaction's data transfer; read_latency: the memory's, after the slot.
+    AtMemoryBus(sc_core::sc_module_name name, uint64_t bytes, sc_time slot, sc_time read_latency);
+
+    uint8_t* data() { return store_.data(); }
+    uint64_t granted() const { return granted_; }
+    sc_time busy_time() const { return busy_; }
+    size_t max_waiting() const { return max_waiting_; }
+
+private:
+    struct Req { tlm::tlm_generic_payload* gp; int id; uint64_t seq; };
+    tlm::tlm_sync_enum nb_transport_fw(int id, tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_time& d);
+    void req_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase& ph);
+    void resp_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase& ph);
+    void grant();
+    void slot_end();
+    void send_resp(int id);
+
+    std::vector<uint8_t> store_;
+    sc_time slot_, latency_;
+    tlm_utils::peq_with_cb_and_phase<AtMemoryBus> req_peq_, resp_peq_;
+    std::unordered_map<tlm::tlm_generic_payload*, int> id_of_;
+    std::unordered_map<tlm::tlm_generic_payload*, sc_time> arrival_;  // BEGIN_REQ time (now + delay)
+    sc_core::sc_event grant_ev_;
+    std::deque<Req> waiting_;  // in PEQ (time) order
+    tlm::tlm_generic_payload* in_slot_ = nullptr;
+    sc_core::sc_event slot_end_ev_;
+    int last_id_ = -1;
+    uint64_t seq_ = 0, granted_ = 0;
+    size_t max_waiting_ = 0;
+    sc_time busy_;
+    // Per initiator: responses ready to send, and whether one awaits END_RESP.
+    std::vector<std::deque<tlm::tlm_generic_payload*>> resp_q_;
+    std::vector<bool> resp_busy_;
+};
+
+// LT -> AT bridge: b_transport on `target` becomes the four-phase exchange on
+// `initiator` (wait until the annotated time, BEGIN_REQ, wait for BEGIN_RESP,
+// END_RESP). The caller blocks for the whole transaction.
+class AtBridge : public sc_core::sc_module {
+public:
+    tlm_utils::simple_target_socket<AtBridge> target;
+    tlm_utils::simple_initiator_socket<AtBridge> initiator;
+    explicit AtBridge(sc_core::sc_module_name name);
+
+private:
+    void b_transport(tlm::tlm_generic_payload& gp, sc_time& delay);
+    tlm::tlm_sync_enum nb_transport_bw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_time& d);
+    sc_core::sc_event end_req_, begin_resp_;
+};
+
+}  // namespace stochz
