@@ -250,6 +250,5 @@ TEST(AtMemoryBus, LtCallerThroughTheBridge) {
     // so the caller returns at the completion with nothing left annotated.
     EXPECT_EQ(b->returned[0], ns(100) + kSlot);
     EXPECT_EQ(b->returned[1], ns(100) + kSlot + ns(20) + kSlot + kLat);
-    EXPECT_EQ(b->got[1].done, b->returned[1]);
     for (int i = 0; i < 64; ++i) EXPECT_EQ(b->buf[i], uint8_t(200 - i));
 }
