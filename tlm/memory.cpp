@@ -1,5 +1,6 @@
 #include "tlm/memory.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -110,6 +111,7 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
     if (timed_) {
         sc_time now = sc_time_stamp();
         sc_time start = calendar_.book(now + delay, slot_, now);
+        order_log_.emplace_back((now + delay).value(), start.value());
         delay = start + slot_ - now;
         size_t bin = size_t(start.value() / series_bin_.value());
         auto& ser = series_[int(s)];
@@ -175,6 +177,36 @@ void MemoryBus::report(nlohmann::json& st) const {
     for (int k = 0; k < kStreams; ++k)
         st[std::string("memory.series.") + stream_name(Stream(k)) + "_bytes"] = series_[k];
     st["memory.bus_wait_ns"] = wait_time().to_seconds() * 1e9;
+    if (!timed_) return;
+    // Open-loop replay in arrival order (the responses do not feed back into
+    // the pipeline, so this bounds the bus's own ordering error, not the frame's).
+    std::vector<size_t> idx(order_log_.size());
+    for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+    std::stable_sort(idx.begin(), idx.end(), [&](size_t a, size_t b) { return order_log_[a].first < order_log_[b].first; });
+    const uint64_t L = slot_.value();
+    uint64_t free_at = 0, last_lt = 0, last_at = 0, out_of_order = 0, max_arrival = 0;
+    double shift = 0, wait_lt = 0, wait_at = 0;
+    for (size_t k = 0; k < idx.size(); ++k) {
+        const auto& e = order_log_[idx[k]];
+        const uint64_t start = std::max(free_at, e.first);
+        free_at = start + L;
+        shift += std::fabs(double(e.second) - double(start));
+        wait_lt += double(e.second - e.first);
+        wait_at += double(start - e.first);
+        last_lt = std::max(last_lt, e.second + L);
+        last_at = std::max(last_at, start + L);
+    }
+    for (const auto& e : order_log_) {
+        if (e.first < max_arrival) ++out_of_order;
+        max_arrival = std::max(max_arrival, e.first);
+    }
+    const double ns = sc_core::sc_get_time_resolution().to_seconds() * 1e9, n = double(std::max<size_t>(1, idx.size()));
+    st["memory.bus_order.out_of_order"] = out_of_order;  // arrived earlier than a transaction booked before it
+    st["memory.bus_order.mean_slot_shift_ns"] = shift / n * ns;
+    st["memory.bus_order.mean_wait_ns_booked"] = wait_lt / n * ns;
+    st["memory.bus_order.mean_wait_ns_time_ordered"] = wait_at / n * ns;
+    st["memory.bus_order.last_slot_end_ns_booked"] = double(last_lt) * ns;
+    st["memory.bus_order.last_slot_end_ns_time_ordered"] = double(last_at) * ns;
 }
 
 }  // namespace stochz

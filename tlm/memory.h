@@ -92,6 +92,11 @@ private:
     int trace_ = -1;
     int act_queue_ = -1, act_busy_ = -1, act_bytes_[kStreams] = {-1, -1, -1};  // Activity signals
     uint64_t stall_after_ = UINT64_MAX;
+    // (arrival, slot start) of every transaction in call order, kernel time
+    // units: report() replays the arrivals through a time-ordered arbiter
+    // (AtMemoryBus's rule: earliest arrival first) to measure how far the
+    // call-order slot booking of temporal decoupling moves each slot.
+    std::vector<std::pair<uint64_t, uint64_t>> order_log_;
     sc_core::sc_event never_;
 };
 
