@@ -187,7 +187,7 @@ int cmd_bench(const BenchArgs& a) {
     if (!a.scene.empty()) common.insert(common.end(), {"--scene", a.scene});
     if (!a.config.empty()) common.insert(common.end(), {"--config", a.config});
     if (!a.preset.empty()) common.insert(common.end(), {"--preset", a.preset});
-    common.insert(common.end(), {"--set", "hiz.algorithm=feedback"});
+    common.insert(common.end(), {"--set", "hiz.algorithm=feedback", "--set", "timing.bus_order_check=true"});
     for (const auto& s : a.sets) common.insert(common.end(), {"--set", s});
 
     std::vector<BenchRun> runs;

@@ -41,7 +41,7 @@ json default_config_json() {
                     {"clock_mhz", c.timing.clock_mhz}, {"allow_large_quantum", c.timing.allow_large_quantum},
                     {"watchdog_ms", c.timing.watchdog_ms}, {"watchdog_sim_ns", c.timing.watchdog_sim_ns},
                     {"stall_ns", c.timing.stall_ns}, {"series_bin_ns", c.timing.series_bin_ns},
-                    {"debug_stall", c.timing.debug_stall}}},
+                    {"debug_stall", c.timing.debug_stall}, {"bus_order_check", c.timing.bus_order_check}}},
         {"raster",
          {{"tile_width", c.raster.tile_width},
           {"tile_height", c.raster.tile_height},
@@ -225,6 +225,7 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.timing.watchdog_sim_ns = r.f("timing.watchdog_sim_ns", 0.0, 1e15);
     c.timing.stall_ns = r.f("timing.stall_ns", 0.0, 1e12, true);
     c.timing.series_bin_ns = r.f("timing.series_bin_ns", 1.0, 1e9);
+    c.timing.bus_order_check = r.at("timing.bus_order_check").get<bool>();
     c.timing.debug_stall = r.s("timing.debug_stall", {"none", "rasterizer", "bus", "rasterizer_spin"},
                                {"none", "rasterizer", "bus", "rasterizer_spin"});
     c.raster.tile_width = uint32_t(r.u("raster.tile_width", 1, 64));

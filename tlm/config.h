@@ -55,6 +55,7 @@ struct Config {
         double stall_ns = 1e6;             // no block progresses this long (simulated): a stall
         double series_bin_ns = 1000.0;     // bin of the series.queue.* occupancy series
         std::string debug_stall = "none";  // test hook: none | rasterizer | bus | rasterizer_spin
+        bool bus_order_check = false;      // memory.bus_order.*: replay the bus's arrivals in time order
     } timing;
     struct Raster {
         uint32_t tile_width = 8, tile_height = 8;

@@ -111,7 +111,7 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
     if (timed_) {
         sc_time now = sc_time_stamp();
         sc_time start = calendar_.book(now + delay, slot_, now);
-        order_log_.emplace_back((now + delay).value(), start.value());
+        if (check_order_) order_log_.emplace_back((now + delay).value(), start.value());
         delay = start + slot_ - now;
         size_t bin = size_t(start.value() / series_bin_.value());
         auto& ser = series_[int(s)];
@@ -177,17 +177,21 @@ void MemoryBus::report(nlohmann::json& st) const {
     for (int k = 0; k < kStreams; ++k)
         st[std::string("memory.series.") + stream_name(Stream(k)) + "_bytes"] = series_[k];
     st["memory.bus_wait_ns"] = wait_time().to_seconds() * 1e9;
-    if (!timed_) return;
+    if (!check_order_) return;
     // Open-loop replay in arrival order (the responses do not feed back into
     // the pipeline, so this bounds the bus's own ordering error, not the frame's).
-    std::vector<size_t> idx(order_log_.size());
-    for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
-    std::stable_sort(idx.begin(), idx.end(), [&](size_t a, size_t b) { return order_log_[a].first < order_log_[b].first; });
+    // Counted in call order first, then sorted by arrival (ties by booked start:
+    // equal-length slots make the order among ties irrelevant to the totals).
+    uint64_t out_of_order = 0, max_arrival = 0;
+    for (const auto& e : order_log_) {
+        if (e.first < max_arrival) ++out_of_order;
+        max_arrival = std::max(max_arrival, e.first);
+    }
+    std::sort(order_log_.begin(), order_log_.end());
     const uint64_t L = slot_.value();
-    uint64_t free_at = 0, last_lt = 0, last_at = 0, out_of_order = 0, max_arrival = 0;
+    uint64_t free_at = 0, last_lt = 0, last_at = 0;
     double shift = 0, wait_lt = 0, wait_at = 0;
-    for (size_t k = 0; k < idx.size(); ++k) {
-        const auto& e = order_log_[idx[k]];
+    for (const auto& e : order_log_) {
         const uint64_t start = std::max(free_at, e.first);
         free_at = start + L;
         shift += std::fabs(double(e.second) - double(start));
@@ -196,11 +200,7 @@ void MemoryBus::report(nlohmann::json& st) const {
         last_lt = std::max(last_lt, e.second + L);
         last_at = std::max(last_at, start + L);
     }
-    for (const auto& e : order_log_) {
-        if (e.first < max_arrival) ++out_of_order;
-        max_arrival = std::max(max_arrival, e.first);
-    }
-    const double ns = sc_core::sc_get_time_resolution().to_seconds() * 1e9, n = double(std::max<size_t>(1, idx.size()));
+    const double ns = sc_core::sc_get_time_resolution().to_seconds() * 1e9, n = double(std::max<size_t>(1, order_log_.size()));
     st["memory.bus_order.out_of_order"] = out_of_order;  // arrived earlier than a transaction booked before it
     st["memory.bus_order.mean_slot_shift_ns"] = shift / n * ns;
     st["memory.bus_order.mean_wait_ns_booked"] = wait_lt / n * ns;

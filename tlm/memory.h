@@ -63,6 +63,8 @@ public:
     // Test hook (timing.debug_stall=bus): after `after` transactions the
     // request queue stops draining; the watchdog must stop the frame.
     void debug_stall_after(uint64_t after) { stall_after_ = after; }
+    // Log every transaction's arrival and slot for memory.bus_order.* (timing.bus_order_check).
+    void check_order(bool on) { check_order_ = on && timed_; }
 
     uint64_t bytes(Stream s, bool write) const { return bytes_[int(s)][write ? 1 : 0]; }
     uint64_t total_bytes() const;
@@ -96,7 +98,8 @@ private:
     // units: report() replays the arrivals through a time-ordered arbiter
     // (AtMemoryBus's rule: earliest arrival first) to measure how far the
     // call-order slot booking of temporal decoupling moves each slot.
-    std::vector<std::pair<uint64_t, uint64_t>> order_log_;
+    mutable std::vector<std::pair<uint64_t, uint64_t>> order_log_;  // sorted in place by report()
+    bool check_order_ = false;
     sc_core::sc_event never_;
 };
 

@@ -167,6 +167,7 @@ struct Top : sc_module {
             return end;
         };
         if (cfg.timing.debug_stall == "bus") bus.debug_stall_after(64);
+        bus.check_order(cfg.timing.bus_order_check);
         if (cfg.timed() && Activity::active()) {
             // Depth-unit tiles in flight: from issue to the last write of each tile.
             act_tiles_ = Activity::active()->signal("depth_unit.tiles_in_flight", Activity::Kind::Level,

@@ -307,7 +307,8 @@ TEST(TimingModes, BenchRunsEveryModeAsChildProcesses) {
 TEST(TimingModes, BandwidthBoundFrameSaturatesTheBus) {
     double prev = 0;
     for (int bpc : {32, 4, 2, 1}) {
-        CliRun r = run_scene("large_terrain.json", kSmall + std::string("--set memory.bytes_per_cycle=") + std::to_string(bpc));
+        CliRun r = run_scene("large_terrain.json", kSmall + std::string("--set timing.bus_order_check=true --set memory.bytes_per_cycle=") +
+                                                       std::to_string(bpc));
         ASSERT_EQ(r.rc, 0) << r.err;
         const double t = sim_ns(r);
         EXPECT_GT(t, prev) << bpc << " bytes/cycle";
