@@ -47,6 +47,7 @@ void GeometryFrontEnd::run() {
             if (after_triangle) after_triangle();
             if (timed_) {
                 t = sc_time_stamp() + delay;  // accepted by the rasterizer
+                committed_ = t;
                 qk_.set(t - sc_time_stamp());
                 if (qk_.need_sync()) {
                     ++syncs_;

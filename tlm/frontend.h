@@ -33,6 +33,8 @@ public:
     std::function<void()> after_triangle;
     uint64_t sent() const { return sent_; }
     bool finished() const { return finished_; }
+    // When the last triangle was accepted (work is scheduled until at least then).
+    sc_time committed() const { return committed_; }
     // Keep the clipped triangles (for --dump triangles and the reference tests).
     void keep_triangles(std::vector<ClipTriangle>* out) { kept_ = out; }
     void set_progress(bool on) { progress_ = on; }
@@ -52,6 +54,7 @@ private:
     sc_time frame_end_;
     uint64_t sent_ = 0, syncs_ = 0;
     bool finished_ = false;
+    sc_time committed_;
 };
 
 }  // namespace stochz

@@ -127,6 +127,7 @@ struct Top : sc_module {
                    max_t(sc_time(cfg.timing.stall_ns, SC_NS), 2 * sc_time(cfg.timing.quantum_ns, SC_NS)),
                    sc_time(cfg.timing.watchdog_sim_ns, SC_NS),
                    [this] { return frontend.sent() + bus.transactions() + memory.reads() + memory.writes(); },
+                   [this] { return frontend.committed(); },
                    [this, total = scene.triangle_count()] {
                        std::ostringstream o;
                        o << "frontend sent " << frontend.sent() << " triangles (scene: " << total

@@ -10,8 +10,9 @@ namespace stochz {
 using namespace sc_core;
 
 Watchdog::Watchdog(sc_module_name name, sc_time stall, sc_time sim_bound, std::function<uint64_t()> progress,
-                   std::function<std::string()> status)
-    : sc_module(name), stall_(stall), bound_(sim_bound), progress_(std::move(progress)), status_(std::move(status)) {
+                   std::function<sc_time()> committed, std::function<std::string()> status)
+    : sc_module(name), stall_(stall), bound_(sim_bound), progress_(std::move(progress)),
+      committed_(std::move(committed)), status_(std::move(status)) {
     SC_HAS_PROCESS(Watchdog);
     SC_THREAD(run);
 }
@@ -33,7 +34,7 @@ void Watchdog::run() {
         const sc_time now = sc_time_stamp();
         StallNote::sim_ps().store(uint64_t(now.to_seconds() * 1e12));
         const uint64_t p = progress_();
-        if (p != last) {
+        if (p != last || committed_() >= now) {  // progress, or work already scheduled up to now or later
             last = p;
             last_change = now;
         }

@@ -3,7 +3,7 @@
 // Simulated time: an SC_THREAD wakes every stall_ns / 4 of simulated time and
 //   checks a progress counter (triangles sent, bus transactions, memory
 //   accesses). No progress for max(timing.stall_ns, 2 quanta) while the frame
-//   is not finished is a stall; so is a frame still running at
+//   is not finished, and no work scheduled beyond the present, is a stall; so is a frame still running at
 //   timing.watchdog_sim_ns. It stops the kernel (sc_stop) with a message
 //   naming the blocked module; run_frame throws it as a StallError (exit 1:
 //   a model that stops making progress is a bug, not bad input).
@@ -43,10 +43,14 @@ private:
 
 class Watchdog : public sc_core::sc_module {
 public:
-    // progress(): any counter that grows while the pipeline works; status():
-    // where the frame is (e.g. "frontend sent 12 of 500 triangles").
+    // progress(): any counter that grows while the pipeline works; committed():
+    // the latest time the pipeline has already scheduled work until (under
+    // temporal decoupling the front end may be waiting for a time its
+    // triangles are accepted at: that is not a stall); status(): where the
+    // frame is (e.g. "frontend sent 12 of 500 triangles").
     Watchdog(sc_core::sc_module_name name, sc_core::sc_time stall, sc_core::sc_time sim_bound,
-             std::function<uint64_t()> progress, std::function<std::string()> status);
+             std::function<uint64_t()> progress, std::function<sc_core::sc_time()> committed,
+             std::function<std::string()> status);
     void frame_done();
     bool tripped() const { return !message_.empty(); }
     const std::string& message() const { return message_; }
@@ -55,6 +59,7 @@ private:
     void run();
     sc_core::sc_time stall_, bound_;
     std::function<uint64_t()> progress_;
+    std::function<sc_core::sc_time()> committed_;
     std::function<std::string()> status_;
     sc_core::sc_event done_ev_;
     bool done_ = false;

@@ -95,6 +95,29 @@ TEST(TimingModes, QuantumRule) {
     EXPECT_EQ(dflt.stats["hiz"]["tiles_culled"], allowed.stats["hiz"]["tiles_culled"]);
 }
 
+// Waiting for work already scheduled in the future is not a stall: with a
+// very slow memory the front end's next triangle is accepted microseconds
+// ahead, and the run must finish even with a 100 ns stall bound.
+TEST(TimingModes, WatchdogIgnoresScheduledWaits) {
+    CliRun r = run_scene("default.json", "--set timing.stall_ns=100 --set timing.quantum_ns=10 "
+                                         "--set memory.bytes_per_cycle=1 --set memory.latency_ns=5000");
+    EXPECT_EQ(r.rc, 0) << r.err;
+    EXPECT_GT(sim_ns(r), 1e5) << "a frame much longer than the stall bound";
+}
+
+TEST(TimingModes, TimingKeysAreRangeChecked) {
+    for (const char* bad : {"timing.stall_ns=0", "timing.watchdog_ms=-1", "timing.watchdog_sim_ns=-1",
+                            "timing.series_bin_ns=0.5", "timing.debug_stall=depth_unit", "timing.allow_large_quantum=1",
+                            "timing.bus_order_check=yes"}) {
+        std::string out = temp_dir("badtiming");
+        CliRun r = run_cli(std::string("run --quiet --set ") + bad + " --out " + out, out);
+        EXPECT_EQ(r.rc, 2) << bad << ": " << r.err;
+        const std::string key = std::string(bad).substr(0, std::string(bad).find('='));
+        EXPECT_NE(r.err.find(key), std::string::npos) << bad << ": " << r.err;
+        EXPECT_FALSE(fs::exists(out));
+    }
+}
+
 // A stalled block must end the run with exit 1 and a message naming it, quickly.
 TEST(TimingModes, WatchdogNamesTheBlockedModule) {
     struct Case { std::string sets, must_name, reason; };
