@@ -50,7 +50,7 @@ struct Config {
         double quantum_ns = 1000.0;   // LT only; see quantum_rule() for the feedback bound
         double clock_mhz = 1000.0;  // pipeline clock
         bool allow_large_quantum = false;  // let quantum_ns exceed the shortest feedback loop
-        double watchdog_ms = 1800000.0;    // wall-clock bound of a frame (0: off)
+        double watchdog_ms = 14400000.0;   // wall-clock bound of a frame, 4 h (0: off)
         double watchdog_sim_ns = 1e10;     // simulated-time bound of a frame (0: off)
         double stall_ns = 1e6;             // no block progresses this long (simulated): a stall
         double series_bin_ns = 1000.0;     // bin of the series.queue.* occupancy series
