@@ -1,9 +1,12 @@
 #include "tlm/memory.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
+#include "tlm/activity.h"
 #include "tlm/trace.h"
+#include "tlm/watchdog.h"
 
 namespace stochz {
 
@@ -83,9 +86,20 @@ MemoryBus::MemoryBus(sc_module_name name, const MemoryMap& map, uint32_t transac
     clients.register_b_transport(this, &MemoryBus::b_transport);
     clients.register_transport_dbg(this, &MemoryBus::transport_dbg);
     if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
+    if (timed_ && Activity::active()) {
+        Activity& a = *Activity::active();
+        act_queue_ = a.signal("bus.queue", Activity::Kind::Level, "bus");
+        act_busy_ = a.signal("bus.busy", Activity::Kind::Busy);
+        for (int k = 0; k < kStreams; ++k)
+            act_bytes_[k] = a.signal(std::string("bus.bytes_") + stream_name(Stream(k)), Activity::Kind::Counter);
+    }
 }
 
 void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
+    if (transactions_ >= stall_after_) {
+        StallNote::set("bus (request queue never drains: timing.debug_stall=bus)");
+        wait(never_);
+    }
     if (gp.get_data_length() != transaction_bytes_ || gp.get_address() % transaction_bytes_) {
         gp.set_response_status(tlm::TLM_BURST_ERROR_RESPONSE);
         return;
@@ -97,11 +111,18 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
     if (timed_) {
         sc_time now = sc_time_stamp();
         sc_time start = calendar_.book(now + delay, slot_, now);
+        if (check_order_) order_log_.emplace_back((now + delay).value(), start.value());
         delay = start + slot_ - now;
         size_t bin = size_t(start.value() / series_bin_.value());
         auto& ser = series_[int(s)];
         if (bin >= ser.size()) ser.resize(bin + 1, 0);
         ser[bin] += transaction_bytes_;
+        if (act_queue_ >= 0) {
+            Activity& a = *Activity::active();
+            a.interval(act_queue_, arrival, start);  // waiting for a bus slot
+            a.interval(act_busy_, start, start + slot_);
+            a.add(act_bytes_[int(s)], start + slot_, int32_t(transaction_bytes_));
+        }
         if (trace_ >= 0) {
             static const char* names[kStreams][2] = {{"depth R", "depth W"}, {"hiz R", "hiz W"}, {"tile table R", "tile table W"}};
             TraceRecorder::active()->complete(trace_, names[int(s)][gp.is_write() ? 1 : 0], start, start + slot_, gp.get_address());
@@ -156,6 +177,36 @@ void MemoryBus::report(nlohmann::json& st) const {
     for (int k = 0; k < kStreams; ++k)
         st[std::string("memory.series.") + stream_name(Stream(k)) + "_bytes"] = series_[k];
     st["memory.bus_wait_ns"] = wait_time().to_seconds() * 1e9;
+    if (!check_order_) return;
+    // Open-loop replay in arrival order (the responses do not feed back into
+    // the pipeline, so this bounds the bus's own ordering error, not the frame's).
+    // Counted in call order first, then sorted by arrival (ties by booked start:
+    // equal-length slots make the order among ties irrelevant to the totals).
+    uint64_t out_of_order = 0, max_arrival = 0;
+    for (const auto& e : order_log_) {
+        if (e.first < max_arrival) ++out_of_order;
+        max_arrival = std::max(max_arrival, e.first);
+    }
+    std::sort(order_log_.begin(), order_log_.end());
+    const uint64_t L = slot_.value();
+    uint64_t free_at = 0, last_lt = 0, last_at = 0;
+    double shift = 0, wait_lt = 0, wait_at = 0;
+    for (const auto& e : order_log_) {
+        const uint64_t start = std::max(free_at, e.first);
+        free_at = start + L;
+        shift += std::fabs(double(e.second) - double(start));
+        wait_lt += double(e.second - e.first);
+        wait_at += double(start - e.first);
+        last_lt = std::max(last_lt, e.second + L);
+        last_at = std::max(last_at, start + L);
+    }
+    const double ns = sc_core::sc_get_time_resolution().to_seconds() * 1e9, n = double(std::max<size_t>(1, order_log_.size()));
+    st["memory.bus_order.out_of_order"] = out_of_order;  // arrived earlier than a transaction booked before it
+    st["memory.bus_order.mean_slot_shift_ns"] = shift / n * ns;
+    st["memory.bus_order.mean_wait_ns_booked"] = wait_lt / n * ns;
+    st["memory.bus_order.mean_wait_ns_time_ordered"] = wait_at / n * ns;
+    st["memory.bus_order.last_slot_end_ns_booked"] = double(last_lt) * ns;
+    st["memory.bus_order.last_slot_end_ns_time_ordered"] = double(last_at) * ns;
 }
 
 }  // namespace stochz

@@ -60,6 +60,11 @@ public:
 
     MemoryBus(sc_core::sc_module_name name, const MemoryMap& map, uint32_t transaction_bytes,
               uint32_t bytes_per_cycle, double clock_mhz, bool timed);
+    // Test hook (timing.debug_stall=bus): after `after` transactions the
+    // request queue stops draining; the watchdog must stop the frame.
+    void debug_stall_after(uint64_t after) { stall_after_ = after; }
+    // Log every transaction's arrival and slot for memory.bus_order.* (timing.bus_order_check).
+    void check_order(bool on) { check_order_ = on && timed_; }
 
     uint64_t bytes(Stream s, bool write) const { return bytes_[int(s)][write ? 1 : 0]; }
     uint64_t total_bytes() const;
@@ -87,6 +92,15 @@ private:
     sc_time series_bin_ = sc_time(1, sc_core::SC_US);
     std::array<std::vector<uint64_t>, kStreams> series_;
     int trace_ = -1;
+    int act_queue_ = -1, act_busy_ = -1, act_bytes_[kStreams] = {-1, -1, -1};  // Activity signals
+    uint64_t stall_after_ = UINT64_MAX;
+    // (arrival, slot start) of every transaction in call order, kernel time
+    // units: report() replays the arrivals through a time-ordered arbiter
+    // (AtMemoryBus's rule: earliest arrival first) to measure how far the
+    // call-order slot booking of temporal decoupling moves each slot.
+    mutable std::vector<std::pair<uint64_t, uint64_t>> order_log_;  // sorted in place by report()
+    bool check_order_ = false;
+    sc_core::sc_event never_;
 };
 
 }  // namespace stochz
