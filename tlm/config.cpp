@@ -21,7 +21,8 @@ json default_config_json() {
     return json{
         {"hiz", {{"algorithm", c.hiz.algorithm}, {"latency_cycles", c.hiz.latency_cycles},
                  {"zmask_layers", c.hiz.zmask_layers}, {"zmask_samples", c.hiz.zmask_samples},
-                 {"feedback_latency_ns", c.hiz.feedback_latency_ns}}},
+                 {"feedback_latency_ns", c.hiz.feedback_latency_ns},
+                 {"feedback_delay_tiles", c.hiz.feedback_delay_tiles}}},
         {"codec",
          {{"name", c.codec.name},
           {"placement", c.codec.placement},
@@ -177,10 +178,16 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.hiz.algorithm = r.s("hiz.algorithm",
                           {"none", "oracle", "forward", "instant_feedback", "feedback", "zmask",
                            "packed_zmask", "tzslice"},
-                          {"none", "oracle", "forward", "instant_feedback", "feedback", "zmask"});
+                          {"none", "oracle", "forward", "instant_feedback", "feedback", "zmask",
+                           "packed_zmask", "tzslice"});
     c.hiz.latency_cycles = uint32_t(r.u("hiz.latency_cycles", 0, 1000));
     c.hiz.zmask_layers = uint32_t(r.u("hiz.zmask_layers", 2, 4));
     c.hiz.feedback_latency_ns = r.f("hiz.feedback_latency_ns", 0.0, 1e9);
+    c.hiz.feedback_delay_tiles = r.u("hiz.feedback_delay_tiles", 0, uint64_t(1) << 40);
+    if (c.hiz.feedback_delay_tiles && c.hiz.algorithm != "feedback")
+        throw input_error(file, "hiz.feedback_delay_tiles", "is only used by hiz.algorithm=feedback (got " + c.hiz.algorithm + ")");
+    if (c.hiz.algorithm == "packed_zmask" && c.hiz.zmask_layers != 2)
+        throw input_error(file, "hiz.zmask_layers", "PACKED ZMASK has two layers (its 128-bit tile has room for three values)");
     c.hiz.zmask_samples = uint32_t(r.u("hiz.zmask_samples", 16, 128));
     if (!pow2(c.hiz.zmask_samples)) throw input_error(file, "hiz.zmask_samples", "must be 16, 32, 64 or 128");
     c.codec.name = r.s("codec.name", {"raw", "depth_offset", "plane", "combined", "anchor", "aham11", "gpe"},
@@ -255,6 +262,11 @@ Config parse_config(const json& cfg, const std::string& file) {
         throw input_error(file, "hiz.zmask_samples",
                           "ZMASK tiles of " + std::to_string(c.hiz.zmask_samples) + " samples do not divide a depth tile of " +
                               std::to_string(tile_samples));
+    if (c.hiz.algorithm == "packed_zmask" && tile_samples % 128)
+        throw input_error(file, "raster.tile_width",
+                          "PACKED ZMASK tiles of 128 samples do not divide a depth tile of " + std::to_string(tile_samples));
+    if (c.hiz.algorithm == "tzslice" && (c.raster.tile_width % 4 || c.raster.tile_height % 4))
+        throw input_error(file, "raster.tile_width", "TZSLICE slices are 4x4 pixels: tile_width and tile_height must be multiples of 4");
     if ((tile_samples * 4) % kLineBytes)
         throw input_error(file, "raster.tile_width",
                           "tile of " + std::to_string(tile_samples) +
@@ -292,6 +304,10 @@ const std::vector<Preset>& presets() {
         {"paper4_zmask", "Paper IV's ZMASK: 32-sample ZMASK tiles, two zmax layers, 16 kB HiZ cache, 32 kB depth cache",
          json{{"cache", {{"depth", {{"size_kb", 32}}}, {"hiz", {{"size_kb", 16}}}}},
               {"hiz", {{"algorithm", "zmask"}, {"zmask_layers", 2}, {"zmask_samples", 32}}}}},
+        {"paper4_packed_zmask", "Paper IV's PACKED ZMASK: 128-sample tiles, 4e11m bounds, 82-bit compressed mask, 4 tiles a 112 B HiZ cache line packed to 64 B",
+         json{{"cache", {{"depth", {{"size_kb", 32}}}, {"hiz", {{"size_kb", 16}}}}}, {"hiz", {{"algorithm", "packed_zmask"}, {"zmask_layers", 2}}}}},
+        {"paper4_tzslice", "Paper IV's motion-blur baseline TZSLICE: a 32-bit zmax per 4x4x1 time slice, forward + instant feedback updates",
+         json{{"cache", {{"depth", {{"size_kb", 32}}}, {"hiz", {{"size_kb", 16}}}}}, {"hiz", {{"algorithm", "tzslice"}}}}},
         {"paper2_16spp_4x4x4", "Paper II's 16 spp layout: a 4x4-pixel region is four 4x4x4 tiles split along time",
          json{{"scene", {{"spp", 16}}}, {"raster", {{"tile_width", 4}, {"tile_height", 4}, {"tile_samples", 4}, {"tile_split", "time"}}}}},
         {"paper3_16spp_8x8x4", "Paper III's 16 spp tiles: 8x8 pixels x 4 samples (time strata), 16 lines a tile",

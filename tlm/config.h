@@ -22,11 +22,12 @@ struct CacheConfig {
 
 struct Config {
     struct Hiz {
-        std::string algorithm = "forward";  // none | forward | zmask (the rest of the family: issue 5)
+        std::string algorithm = "forward";  // none | oracle | forward | instant_feedback | feedback | zmask | packed_zmask | tzslice
         uint32_t latency_cycles = 4;
         uint32_t zmask_layers = 2;          // ZMASK zmax layers (2-4)
         uint32_t zmask_samples = 32;        // samples a ZMASK tile (Paper IV: 32); a depth tile holds several
         double feedback_latency_ns = 100.0; // feedback: extra delay of a zmax message on its way to HiZ
+        uint64_t feedback_delay_tiles = 0;  // feedback: then waits until this many more tiles passed HiZ (Paper IV Fig. 7 FIFO)
     } hiz;
     struct Codec {
         std::string name = "raw";

@@ -5,12 +5,33 @@
 //   oracle   the exact per-sample test against the current depth buffer (upper bound)
 //   zmask    Paper IV's layered entries with a selection mask, per ZMASK tile
 //            of hiz.zmask_samples samples (rtl_models/hiz_zmask.h)
+//   packed_zmask  ZMASK with 128-sample, two-layer tiles; plain 28 B entries in
+//            the HiZ cache, packed to 16 B (4e11m bounds, 82-bit block-compressed
+//            mask) in memory (rtl_models/hiz_packed.h; see below)
+//   tzslice  a bound per 4x4x1 time slice, forward + instant exact feedback
+//            (rtl_models/hiz_tzslice.h)
 // Culled tiles stop here; the rest go to the depth unit with the decision.
 //   instant_feedback / feedback   FORWARD plus the depth unit's exact zmax of
 //            each tile it wrote, applied at once or after the time it takes
-//            to arrive (hiz.feedback_latency_ns on top of the pipeline's own)
+//            to arrive (hiz.feedback_latency_ns on top of the pipeline's own),
+//            then after hiz.feedback_delay_tiles more tiles passed HiZ (FIFO)
 // `feedback_in` is the depth unit's channel back to HiZ; FORWARD and ZMASK
 // ignore it.
+// Less and greater representations: ZMASK, PACKED ZMASK and TZSLICE keep a
+// direction bit per entry and convert conservatively when the compare
+// direction flips (zmask_update / tzslice_forward_update). FORWARD keeps both
+// zmin and zmax, so it needs no conversion; the feedback algorithms drop a
+// zmax message when a write that may raise depths (greater, always,
+// not-equal) followed the triangle it describes.
+//
+// PACKED ZMASK cache model: memory holds 16 B packed tiles, four to a 64 B
+// line, and the HiZ cache (CacheBlock) moves 64 B lines, so the bus sees
+// 64 B transfers. A cache line holds the four tiles uncompressed (112 B):
+// the unit keeps the plain entries of every line the cache holds (a shadow,
+// valid while the cache still holds the line; on a miss the line is decoded
+// from the packed bytes memory returned) and writes the packed form into the
+// cache, which is what an eviction writes back: compression on eviction.
+// The cache's capacity is counted in 112 B lines (cache_config()).
 #pragma once
 #include <deque>
 #include <functional>
@@ -22,6 +43,8 @@
 #include <tlm>
 #include <tlm_utils/simple_initiator_socket.h>
 
+#include "rtl_models/hiz_packed.h"
+#include "rtl_models/hiz_tzslice.h"
 #include "rtl_models/hiz_zmask.h"
 #include "tlm/config.h"
 #include "tlm/memory_map.h"
@@ -57,6 +80,23 @@ public:
         tile_cleared_ = std::move(tile_cleared);
     }
 
+    // PACKED ZMASK: whether the HiZ cache holds the line at addr (no side effects).
+    void set_cache_residency(std::function<bool(uint64_t)> f) { resident_ = std::move(f); }
+
+    // Coarse-buffer bytes a depth tile, and the HiZ cache as configured for
+    // the algorithm (PACKED ZMASK: as many 64 B lines as 112 B entries fit).
+    static uint64_t coarse_bytes_per_tile(const Config& cfg);
+    static CacheConfig cache_config(const Config& cfg);
+    // The fast clear of every coarse entry in memory (before the frame).
+    void fast_clear(uint8_t* memory) const;
+    // Interval bounding every sample of `tile` according to its coarse
+    // entries in memory (the union over ZMASK / PACKED tiles and slices).
+    CoarseEntry coarse_interval(const uint8_t* memory, uint32_t tile) const;
+    // Per depth tile: the coarse zmax key (coarse_interval) and the number of
+    // tiles culled there, for a coarse-error map (read memory after the flush).
+    struct TileCoarseStat { uint32_t zmax_key, culled; };
+    std::vector<TileCoarseStat> tile_coarse_stats(const uint8_t* memory) const;
+
     // Record every coarse decision (for the conservativeness checker).
     void record_decisions(std::vector<CoarseDecisionRecord>* log) { log_ = log; }
     void report(nlohmann::json& stats) const;
@@ -69,6 +109,25 @@ private:
     sc_time line_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at);
 
     CoarseDecision zmask_tile(const TileTxn& t, sc_time& at);
+    ZMaskEntry load_sub(uint32_t tile, int k, sc_time& ready, const sc_time& at);
+    void store_sub(uint32_t tile, int k, const ZMaskEntry& e, const sc_time& at);
+    uint64_t sub_addr(uint32_t tile, int k) const { return map_.hiz_addr(tile) + uint64_t(k) * zbytes_; }
+    // PACKED ZMASK
+    bool packed_ = false;
+    std::vector<ZMaskEntry> shadow_;  // plain entries of the lines the HiZ cache holds
+    std::function<bool(uint64_t)> resident_;
+    uint64_t packed_line_decodes_ = 0, packed_forced_writes_ = 0, packed_forced_blocks_ = 0;
+    // TZSLICE
+    bool tz_ = false;
+    TzSliceLayout tz_layout_;
+    TzSliceCoverage tz_cov_;
+    std::vector<int> tz_slice_of_;
+    CoarseDecision tzslice_tile(const TileTxn& t, sc_time& at);
+    void tzslice_after(const TileTxn& t, const sc_time& at);
+    TzSliceEntry tz_read(uint32_t tile, sc_time& at);
+    void tz_write(uint32_t tile, const TzSliceEntry& e, const sc_time& at);
+    void read_tile_keys(const TileTxn& t, std::vector<uint32_t>& keys);
+    uint64_t tz_feedback_tightened_ = 0;
     CoarseDecision oracle_tile(const TileTxn& t);
     bool oracle_ = false;
     const SamplePattern* oracle_pattern_ = nullptr;
@@ -77,7 +136,7 @@ private:
     std::vector<uint32_t> oracle_words_;
     std::function<bool(uint32_t)> tile_cleared_;
     void apply_feedback(const FeedbackMessage& m, sc_time& at);
-    void drain_feedback(sc_time& at);
+    void drain_feedback(sc_time& at, uint64_t seen);
 
     // Feedback algorithms: messages wait in arrival order until a tile test
     // at or after their arrival time; a message is dropped when the tile saw
@@ -85,6 +144,9 @@ private:
     // the triangle it describes.
     bool feedback_ = false, instant_ = false;
     std::multimap<sc_time, FeedbackMessage> pending_;
+    // ...then the tile FIFO: (HiZ tile count when the message got in, message).
+    std::deque<std::pair<uint64_t, FeedbackMessage>> fifo_;
+    uint64_t delay_tiles_ = 0;
     std::vector<uint32_t> last_raise_;  // per tile: 1 + id of the last triangle that may raise depths
     uint64_t feedback_applied_ = 0, feedback_tightened_ = 0, feedback_stale_ = 0;
 

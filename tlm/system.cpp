@@ -66,11 +66,7 @@ namespace {
 
 // Top module: owns every block and the bindings.
 // Coarse-buffer bytes a depth tile: 8 for FORWARD, the ZMASK entries of its ZMASK tiles.
-uint64_t hiz_bytes_per_tile(const Config& cfg, const TileGeometry& g) {
-    if (cfg.hiz.algorithm != "zmask") return kHizEntryBytes;
-    return uint64_t(g.samples_per_tile() / int(cfg.hiz.zmask_samples)) *
-           zmask_entry_bytes(int(cfg.hiz.zmask_samples), int(cfg.hiz.zmask_layers));
-}
+uint64_t hiz_bytes_per_tile(const Config& cfg, const TileGeometry&) { return HizUnit::coarse_bytes_per_tile(cfg); }
 
 std::unique_ptr<Memory> make_memory(const Config& cfg, const MemoryMap& map) {
     if (cfg.memory.model == "fixed")
@@ -109,7 +105,7 @@ struct Top : sc_module {
               cfg.timed()),
           codec("codec", cfg.codec),
           depth_cache("depth_cache", cfg.cache.depth, cfg.timing.clock_mhz, cfg.timed(), cfg.memory.transaction_bytes),
-          hiz_cache("hiz_cache", cfg.cache.hiz, cfg.timing.clock_mhz, cfg.timed(), cfg.memory.transaction_bytes),
+          hiz_cache("hiz_cache", HizUnit::cache_config(cfg), cfg.timing.clock_mhz, cfg.timed(), cfg.memory.transaction_bytes),
           tile_table_cache("tile_table_cache", cfg.cache.tile_table, cfg.timing.clock_mhz, cfg.timed(),
                            cfg.memory.transaction_bytes),
           depth_unit("depth_unit", cfg, map, pattern, geo), hiz("hiz", cfg, map),
@@ -127,6 +123,7 @@ struct Top : sc_module {
         tile_table_cache.to_memory.bind(bus.clients);
         bus.to_memory.bind(memory.target);
         fast_clear(cfg);
+        hiz.set_cache_residency([this](uint64_t a) { CacheModel::Slot sl; return hiz_cache.model().find(a, sl); });
         // ORACLE's view of the depth buffer and tile table as they are now (debug access).
         hiz.set_oracle(&pattern, &geo,
                        [this](uint64_t addr, uint8_t* line) { debug_read(depth_cache, addr, line); },
@@ -156,25 +153,11 @@ struct Top : sc_module {
     // The clear before the frame: every tile-table header gets its clear bit
     // and every coarse entry the clear depth. Done by the previous frame's
     // clear command, so not counted as this frame's traffic.
-    void fast_clear(const Config& cfg) {
-        const DepthFormat f = cfg.depth.format;
+    void fast_clear(const Config&) {
         uint8_t* m = memory.data();
         uint32_t h = TileHeader{}.pack();
-        uint32_t k = depth_key(f, clear_word(f));
-        const bool zm = cfg.hiz.algorithm == "zmask";
-        const int zn = int(cfg.hiz.zmask_samples), zl = int(cfg.hiz.zmask_layers);
-        const uint32_t zb = zmask_entry_bytes(zn, zl);
-        uint8_t cleared[64];
-        if (zm) zmask_store(ZMaskEntry::cleared(zn, zl, k), cleared);
-        for (uint64_t i = 0; i < map.tile_count; ++i) {
-            std::memcpy(m + map.header_addr(i), &h, 4);
-            if (zm) {
-                for (uint64_t s = 0; s < map.hiz_bytes / zb; ++s) std::memcpy(m + map.hiz_addr(i) + s * zb, cleared, zb);
-            } else {
-                std::memcpy(m + map.hiz_addr(i), &k, 4);
-                std::memcpy(m + map.hiz_addr(i) + 4, &k, 4);
-            }
-        }
+        for (uint64_t i = 0; i < map.tile_count; ++i) std::memcpy(m + map.header_addr(i), &h, 4);
+        hiz.fast_clear(m);
     }
 };
 
@@ -239,23 +222,7 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     if (bad_headers) throw std::logic_error("tile table holds malformed headers after the frame");
     // Final coarse buffer, for the HiZ images and conservativeness checks.
     r.coarse.resize(top->map.tile_count);
-    const bool zm = cfg.hiz.algorithm == "zmask";
-    const int zn = int(cfg.hiz.zmask_samples), zl = int(cfg.hiz.zmask_layers);
-    for (uint64_t i = 0; i < top->map.tile_count; ++i) {
-        if (zm) {  // the union of the tile's ZMASK entries
-            const uint32_t zb = zmask_entry_bytes(zn, zl);
-            CoarseEntry u{UINT32_MAX, 0};
-            for (uint64_t s = 0; s < top->map.hiz_bytes / zb; ++s) {
-                CoarseEntry e = zmask_load(mem + top->map.hiz_addr(i) + s * zb, zn, zl).tile_interval();
-                u.zmin_key = std::min(u.zmin_key, e.zmin_key);
-                u.zmax_key = std::max(u.zmax_key, e.zmax_key);
-            }
-            r.coarse[i] = u;
-            continue;
-        }
-        std::memcpy(&r.coarse[i].zmin_key, mem + top->map.hiz_addr(i), 4);
-        std::memcpy(&r.coarse[i].zmax_key, mem + top->map.hiz_addr(i) + 4, 4);
-    }
+    for (uint64_t i = 0; i < top->map.tile_count; ++i) r.coarse[i] = top->hiz.coarse_interval(mem, uint32_t(i));
 
     // Culls per screen tile, summed over sample groups.
     r.hiz_culls_per_tile.assign(size_t(geo.screen_tiles()), 0);
