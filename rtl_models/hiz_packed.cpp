@@ -19,6 +19,28 @@ constexpr uint32_t kBlockAll = (1u << kPackedBlockSamples) - 1;
 
 bool is_mixed(uint32_t bits) { return bits != 0 && bits != kBlockAll; }
 
+// Code of a lower bound k: the largest code whose decoded key is still <= k
+// (pack_key_down alone could leave codes unused between two keys, and a
+// decode/encode cycle per eviction would then drift the bound down).
+// Decoding is monotone in the code, so this is a binary search.
+uint32_t lower_code(DepthFormat f, uint32_t k) {
+    int lo = pack_key_down(f, k), hi = kPackedOne;  // unpack_key_down(lo) <= k holds
+    while (lo < hi) {
+        int mid = (lo + hi + 1) / 2;
+        if (unpack_key_down(f, uint16_t(mid)) <= k) lo = mid; else hi = mid - 1;
+    }
+    return uint32_t(lo);
+}
+// Upper bound: the smallest code whose decoded key is still >= k.
+uint32_t upper_code(DepthFormat f, uint32_t k) {
+    int lo = 0, hi = pack_key_up(f, k);  // unpack_key_up(hi) >= k holds
+    while (lo < hi) {
+        int mid = (lo + hi) / 2;
+        if (unpack_key_up(f, uint16_t(mid)) >= k) hi = mid; else lo = mid + 1;
+    }
+    return uint32_t(lo);
+}
+
 }  // namespace
 
 int packed_mixed_blocks(const ZMaskSamples& sel0) {
@@ -57,8 +79,8 @@ int packed_encode(DepthFormat f, const ZMaskEntry& in, uint8_t out[kPackedTileBy
     const int forced = packed_force_mask(e);
     const bool less = e.dir == ZDirection::Less;
     // Lower bounds round down, upper bounds up.
-    auto lower = [f](uint32_t k) { return uint32_t(pack_key_down(f, k)); };
-    auto upper = [f](uint32_t k) { return uint32_t(pack_key_up(f, k)); };
+    auto lower = [f](uint32_t k) { return lower_code(f, k); };
+    auto upper = [f](uint32_t k) { return upper_code(f, k); };
     BitWriter w(out, kPackedTileBytes);
     w.put(less ? lower(e.single) : upper(e.single), 15);
     for (int i = 0; i < 2; ++i) w.put(less ? upper(e.layer[i]) : lower(e.layer[i]), 15);

@@ -340,3 +340,60 @@ TEST(HizUnitTb, NoneAlgorithmForwardsAllWithoutCoarseTraffic) {
     EXPECT_EQ(st["hiz.tiles_ambiguous"], s.txn.size());
     EXPECT_EQ(st["hiz.coarse_updates"], 0);
 }
+
+// hiz.feedback_delay_tiles: a feedback message is applied only once N more
+// tiles have passed HiZ (Paper IV Fig. 7's FIFO), here with no time latency
+// (functional). Tile 0's entry is [0x100, far]; the message says its exact
+// zmax is 0x1000, so a triangle at [0x2000, 0x3000] on tile 0 is culled only
+// after the message was applied. Probes on tile 0 are interleaved with
+// filler tiles on tile 9 (cleared: all ambiguous and none updates zmax).
+namespace {
+void feedback_delay_case(uint64_t N) {
+    {
+        Config cfg;
+        cfg.hiz.algorithm = "feedback";
+        cfg.timing.mode = "functional";
+        cfg.hiz.feedback_delay_tiles = N;
+        cfg.depth.format = DepthFormat::Unorm24;
+        auto lane = std::make_unique<HizLane>(("lane" + std::to_string(N)).c_str(), cfg, ns(60));
+        for (uint64_t i = 0; i < lane->map.tile_count; ++i) lane->set_entry(i, CoarseEntry{kFar, kFar});
+        lane->set_entry(0, CoarseEntry{0x100, kFar});
+        TileStream s;
+        const int M = 12;  // after the message: M tiles, alternating probe (tile 0) and filler (tile 9)
+        for (int k = 0; k < M; ++k) {
+            if (k % 2 == 0) s.add(0, CompareFunc::Less, false, 0x2000, 0x3000, false);  // probe, no write
+            else s.add(9, CompareFunc::Less, false, 0x10, 0x20, false);                // filler
+        }
+        s.link();
+        std::vector<CoarseDecisionRecord> log;
+        lane->hiz.record_decisions(&log);
+        auto run = std::make_unique<Runner>(("runner" + std::to_string(N)).c_str(), [&] {
+            FeedbackTxn f;
+            f.msg = {0, 0x100, 0x1000, 0};
+            sc_time d = SC_ZERO_TIME;
+            lane->feedback.send(f, d);
+            for (int k = 0; k < M; ++k) {
+                sc_time dd = SC_ZERO_TIME;
+                lane->drive.send(s.txn[size_t(k)], dd);
+            }
+        });
+        sc_start();
+        ASSERT_TRUE(run->finished);
+        ASSERT_EQ(log.size(), size_t(M));
+        // Tile k (0-based, after the message) sees it iff k >= N.
+        for (int k = 0; k < M; k += 2) {
+            CoarseDecision want = uint64_t(k) >= N ? CoarseDecision::Cull : CoarseDecision::Ambiguous;
+            EXPECT_EQ(log[size_t(k)].decision, want) << "N = " << N << ", tile " << k;
+        }
+        nlohmann::json st;
+        lane->hiz.report(st);
+        EXPECT_EQ(st["hiz.feedback_applied"], 1);
+        EXPECT_EQ(st["hiz.feedback_pending_at_end"], 0);
+    }
+}
+}  // namespace
+
+// SystemC elaborates once a process: one delay per test.
+TEST(HizUnitTb, FeedbackDelay0TilesAppliesAtOnce) { feedback_delay_case(0); }
+TEST(HizUnitTb, FeedbackDelay3TilesAppliesAfter3) { feedback_delay_case(3); }
+TEST(HizUnitTb, FeedbackDelay7TilesAppliesAfter7) { feedback_delay_case(7); }

@@ -202,7 +202,6 @@ TEST(CliBadInput, MalformedSceneJson) {
 
 TEST(CliBadInput, BadConfigValues) {
     expect_bad("run --set hiz.algorithm=bogus", "hiz.algorithm");
-    expect_bad("run --set hiz.algorithm=packed_zmask", "not implemented");  // a real value not built yet
     expect_bad("run --set hiz.algorithm=feedback --set hiz.feedback_latency_ns=-5", "hiz.feedback_latency_ns");
     expect_bad("run --set hiz.algorithm=zmask --set hiz.zmask_samples=48", "hiz.zmask_samples");
     expect_bad("run --set hiz.algorithm=zmask --set hiz.zmask_layers=5", "hiz.zmask_layers");

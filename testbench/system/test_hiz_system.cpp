@@ -1,0 +1,181 @@
+// System tests of the HiZ family added for Paper IV issue 5 (PACKED ZMASK,
+// TZSLICE, feedback delay in tiles): on every in-repo scene and the motion
+// scenes, every coarse decision the HiZ unit made is replayed against the
+// exact buffer at that moment (brute-force reference of reference.h: a cull
+// with a passing covered sample, a pass with a failing one, or a covered
+// sample the pipeline never saw fails the test), the final coarse buffer
+// bounds the final depth of every sample, and depth_buffer.hash equals the
+// run with hiz.algorithm=none (the stochz binary, in its own process).
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "rtl_models/depth_function.h"
+#include "rtl_models/scene.h"
+#include "testbench/system/cli_util.h"
+#include "testbench/system/reference.h"
+#include "tlm/config.h"
+#include "tlm/system.h"
+
+using namespace stochz;
+
+namespace {
+
+struct HizCase {
+    const char* scene;
+    DepthFormat format;
+    std::vector<std::string> sets;
+};
+
+FrameResult replay(const HizCase& c, nlohmann::json* stats_out = nullptr) {
+    Scene scene = load_scene_file(std::string(STOCHZ_SOURCE_DIR) + "/scenes/" + c.scene + ".json");
+    nlohmann::json cfgj = default_config_json();
+    std::vector<std::string> sets = c.sets;
+    sets.push_back(std::string("depth.format=") + format_name(c.format));
+    for (auto& s : sets) apply_set(cfgj, s);
+    Config cfg = parse_config(cfgj, "test");
+    scene = resolve_scene_size(scene, cfg);
+    RunOptions opt;
+    opt.keep_triangles = true;
+    opt.record_decisions = true;
+    FrameResult r = run_frame(scene, cfg, cfgj, opt);
+    if (stats_out) *stats_out = r.stats;
+
+    std::map<std::pair<uint32_t, uint32_t>, CoarseDecision> dec;
+    for (auto& d : r.decisions) dec[{d.triangle_id, d.tile_index}] = d.decision;
+    const int tw = int(cfg.raster.tile_width), th = int(cfg.raster.tile_height);
+    const TileGeometry& geo = r.tile_geometry;
+    uint64_t bad_cull = 0, bad_pass = 0, unseen = 0, culled_samples = 0, checked = 0;
+    auto visit = [&](size_t ti, int px, int py, int s, bool pass, const std::vector<uint32_t>&) {
+        uint32_t tile = uint32_t(geo.tile_index(px / tw, py / th, geo.group_of(s)));
+        auto it = dec.find({uint32_t(ti), tile});
+        ++checked;
+        if (it == dec.end()) { ++unseen; return; }
+        if (it->second == CoarseDecision::Cull) { ++culled_samples; bad_cull += pass; }
+        if (it->second == CoarseDecision::Pass && !pass) ++bad_pass;
+    };
+    DepthGlobals globals = frame_depth_globals(scene, cfg);
+    stochz_ref::RefResult ref = stochz_ref::reference_depth(r.triangles, r.width, r.height, r.spp, cfg.scene.seed,
+                                                            c.format, visit, &globals,
+                                                            cfg.raster.defocus_coefficients == 6);
+    size_t mismatches = 0;
+    for (size_t i = 0; i < ref.depth.size() && i < r.depth.size(); ++i) mismatches += ref.depth[i] != r.depth[i];
+    EXPECT_EQ(ref.depth.size(), r.depth.size());
+    EXPECT_EQ(mismatches, 0u) << "depth buffer differs from the brute-force reference";
+    EXPECT_EQ(unseen, 0u) << "covered samples of tiles HiZ never saw";
+    EXPECT_EQ(bad_cull, 0u) << "tiles culled although a covered sample passes";
+    EXPECT_EQ(bad_pass, 0u) << "tiles passed although a covered sample fails";
+    EXPECT_GT(checked, 0u);
+    if (std::string(c.scene) != "clearcoat") { EXPECT_GT(culled_samples, 0u) << "HiZ culled nothing: checker vacuous"; }
+    // The final coarse buffer (read back from memory after the HiZ cache flush) bounds every sample.
+    uint64_t outside = 0;
+    for (int py = 0; py < r.height; ++py)
+        for (int px = 0; px < r.width; ++px)
+            for (int s = 0; s < r.spp; ++s) {
+                uint32_t k = depth_key(c.format, r.depth[(size_t(py) * r.width + px) * r.spp + s]);
+                const CoarseEntry& e = r.coarse[size_t(geo.tile_index(px / tw, py / th, geo.group_of(s)))];
+                outside += k < e.zmin_key || k > e.zmax_key;
+            }
+    EXPECT_EQ(outside, 0u) << "final coarse buffer does not bound the final depth";
+
+    // Same depth_buffer.hash as without HiZ.
+    std::string args = "run --quiet --scene " + stochz_test::scene_path(std::string(c.scene) + ".json");
+    for (auto& s : sets)
+        if (s.rfind("hiz.", 0) != 0) args += " --set " + stochz_test::quote(s);
+    args += " --set hiz.algorithm=none";
+    std::string out = stochz_test::temp_dir("hiz-none");
+    stochz_test::CliRun none = stochz_test::run_cli(args + " --out " + out, out);
+    EXPECT_EQ(none.rc, 0) << none.err;
+    EXPECT_EQ(none.stats["depth_buffer"]["hash"].get<std::string>(), r.hash);
+    std::filesystem::remove_all(out);
+    std::printf("[hiz] scene=%s culled_samples=%llu checked=%llu culled_16=%.0f\n", c.scene,
+                (unsigned long long)culled_samples, (unsigned long long)checked,
+                r.stats["hiz"]["culled_16"].get<double>());
+    return r;
+}
+
+const std::vector<std::string> kSmall = {"scene.width=480", "scene.height=270"};
+std::vector<std::string> with(std::vector<std::string> a, const std::vector<std::string>& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+}
+
+}  // namespace
+
+#define HIZ_CASE(name, scene, fmt, ...) \
+    TEST(HizSystem, name) { replay({#scene, DepthFormat::fmt, __VA_ARGS__}); }
+
+// PACKED ZMASK on every in-repo scene, several formats, and the motion scenes.
+HIZ_CASE(default_packed_zmask, default, Unorm24, {"hiz.algorithm=packed_zmask"})
+HIZ_CASE(large_terrain_packed_zmask, large_terrain, Unorm24, {"hiz.algorithm=packed_zmask"})
+HIZ_CASE(engine_packed_zmask_float32, engine, Float32, {"hiz.algorithm=packed_zmask"})
+HIZ_CASE(render_states_packed_zmask_complementary, render_states, Float32Complementary, {"hiz.algorithm=packed_zmask"})
+HIZ_CASE(render_states_packed_zmask_unorm16, render_states, Unorm16, {"hiz.algorithm=packed_zmask"})
+HIZ_CASE(clearcoat_packed_zmask, clearcoat, Unorm24, {"hiz.algorithm=packed_zmask"})
+HIZ_CASE(chess_motion_packed_zmask, chess_motion, Unorm24, with({"hiz.algorithm=packed_zmask"}, kSmall))
+HIZ_CASE(camera_motion_packed_zmask, camera_motion, Unorm16, with({"hiz.algorithm=packed_zmask"}, kSmall))
+HIZ_CASE(skinned_motion_packed_zmask, skinned_motion, Float32, with({"hiz.algorithm=packed_zmask"}, kSmall))
+HIZ_CASE(spheres_motion_packed_zmask, spheres_motion, Unorm24, with({"hiz.algorithm=packed_zmask"}, kSmall))
+HIZ_CASE(chess_motion_defocus_packed_zmask, chess_motion_defocus, Unorm24, with({"hiz.algorithm=packed_zmask"}, kSmall))
+// A tiny HiZ cache: every line is evicted and decoded from its packed form over and over.
+HIZ_CASE(large_terrain_packed_zmask_1kb_cache, large_terrain, Unorm24, {"hiz.algorithm=packed_zmask", "cache.hiz.size_kb=1", "cache.hiz.ways=0"})
+HIZ_CASE(engine_packed_zmask_functional, engine, Unorm24, {"hiz.algorithm=packed_zmask", "timing.mode=functional", "cache.hiz.size_kb=2"})
+
+// TZSLICE on every in-repo scene and the motion scenes.
+HIZ_CASE(default_tzslice, default, Unorm24, {"hiz.algorithm=tzslice"})
+HIZ_CASE(large_terrain_tzslice, large_terrain, Unorm24, {"hiz.algorithm=tzslice"})
+HIZ_CASE(engine_tzslice_float32, engine, Float32, {"hiz.algorithm=tzslice"})
+HIZ_CASE(render_states_tzslice_complementary, render_states, Float32Complementary, {"hiz.algorithm=tzslice"})
+HIZ_CASE(render_states_tzslice_unorm24, render_states, Unorm24, {"hiz.algorithm=tzslice"})
+HIZ_CASE(clearcoat_tzslice, clearcoat, Unorm24, {"hiz.algorithm=tzslice"})
+HIZ_CASE(chess_motion_tzslice, chess_motion, Unorm24, with({"hiz.algorithm=tzslice"}, kSmall))
+HIZ_CASE(camera_motion_tzslice, camera_motion, Unorm16, with({"hiz.algorithm=tzslice"}, kSmall))
+HIZ_CASE(skinned_motion_tzslice, skinned_motion, Float32, with({"hiz.algorithm=tzslice"}, kSmall))
+HIZ_CASE(spheres_motion_tzslice, spheres_motion, Unorm24, with({"hiz.algorithm=tzslice"}, kSmall))
+HIZ_CASE(chess_motion_defocus_tzslice, chess_motion_defocus, Unorm24, with({"hiz.algorithm=tzslice"}, kSmall))
+HIZ_CASE(chess_motion_tzslice_4x4x1, chess_motion, Unorm24,
+         with({"hiz.algorithm=tzslice", "raster.tile_width=4", "raster.tile_height=4", "raster.tile_samples=1"}, kSmall))
+HIZ_CASE(chess_motion_tzslice_spp16, chess_motion, Unorm24,
+         {"hiz.algorithm=tzslice", "scene.spp=16", "raster.tile_samples=4", "scene.width=320", "scene.height=180"})
+
+// ZMASK's greater-than mirror on the mixed-compare scene in the other formats.
+HIZ_CASE(render_states_zmask_unorm16, render_states, Unorm16, {"hiz.algorithm=zmask"})
+
+// Feedback with a FIFO delay in tiles (on top of the ns latency).
+HIZ_CASE(render_states_feedback_delay_100_tiles, render_states, Unorm24, {"hiz.algorithm=feedback", "hiz.feedback_delay_tiles=100"})
+HIZ_CASE(large_terrain_feedback_delay_1000_tiles, large_terrain, Float32, {"hiz.algorithm=feedback", "hiz.feedback_delay_tiles=1000"})
+HIZ_CASE(engine_feedback_delay_10_tiles_functional, engine, Unorm24,
+         {"hiz.algorithm=feedback", "hiz.feedback_delay_tiles=10", "timing.mode=functional"})
+
+// A delay in tiles holds messages back: fewer applied, fewer culls, and with
+// a delay longer than the frame nothing is applied (FORWARD's culls).
+TEST(HizSystem, FeedbackDelayTilesHoldsMessagesBack) {
+    nlohmann::json s0, s1, sinf, sfwd;
+    replay({"default", DepthFormat::Unorm24, {"hiz.algorithm=feedback", "timing.mode=functional"}}, &s0);
+    replay({"default", DepthFormat::Unorm24, {"hiz.algorithm=feedback", "timing.mode=functional", "hiz.feedback_delay_tiles=50"}}, &s1);
+    EXPECT_GT(s0["hiz"]["feedback_applied"].get<uint64_t>(), s1["hiz"]["feedback_applied"].get<uint64_t>());
+    EXPECT_GE(s0["hiz"]["culled_16"].get<double>(), s1["hiz"]["culled_16"].get<double>());
+    EXPECT_GT(s1["hiz"]["feedback_pending_at_end"].get<uint64_t>(), 0u);
+    replay({"default", DepthFormat::Unorm24, {"hiz.algorithm=feedback", "timing.mode=functional", "hiz.feedback_delay_tiles=1000000000"}}, &sinf);
+    replay({"default", DepthFormat::Unorm24, {"hiz.algorithm=forward", "timing.mode=functional"}}, &sfwd);
+    EXPECT_EQ(sinf["hiz"]["feedback_applied"].get<uint64_t>(), 0u);
+    EXPECT_EQ(sinf["hiz"]["culled_16"].get<double>(), sfwd["hiz"]["culled_16"].get<double>());
+}
+
+// Unimplemented combinations of the new keys: exit 2, one line naming the field.
+TEST(HizSystem, BadHizConfigNamesTheField) {
+    struct Bad { const char* args; const char* field; };
+    for (const Bad& b : {Bad{"--set hiz.algorithm=packed_zmask --set hiz.zmask_layers=3", "hiz.zmask_layers"},
+                         Bad{"--set hiz.algorithm=packed_zmask --set raster.tile_width=4 --set raster.tile_height=4", "raster.tile_width"},
+                         Bad{"--set hiz.algorithm=tzslice --set raster.tile_width=2", "raster.tile_width"},
+                         Bad{"--set hiz.algorithm=forward --set hiz.feedback_delay_tiles=10", "hiz.feedback_delay_tiles"},
+                         Bad{"--set hiz.algorithm=instant_feedback --set hiz.feedback_delay_tiles=1", "hiz.feedback_delay_tiles"},
+                         Bad{"--set hiz.algorithm=feedback --set hiz.feedback_delay_tiles=-1", "hiz.feedback_delay_tiles"}}) {
+        std::string out = stochz_test::temp_dir("hiz-bad");
+        stochz_test::CliRun r = stochz_test::run_cli(std::string("run --quiet ") + b.args + " --out " + out, out);
+        EXPECT_EQ(r.rc, 2) << b.args << ": " << r.err;
+        EXPECT_NE(r.err.find(b.field), std::string::npos) << b.args << ": " << r.err;
+        EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;
+        std::filesystem::remove_all(out);
+    }
+}
