@@ -410,12 +410,15 @@ void HizUnit::on_feedback(FeedbackTxn& f, sc_time& delay) {
 // enters the tile FIFO stamped with the number of tiles HiZ has seen, and is
 // applied once hiz.feedback_delay_tiles more tiles have passed (Paper IV's
 // delay in processed tiles, Fig. 7).
+// Applying a message occupies the port (`at` moves on), so messages that
+// arrive meanwhile are taken in the same drain, in arrival order.
 void HizUnit::drain_feedback(sc_time& at, uint64_t seen) {
-    while (!pending_.empty() && pending_.begin()->first <= at) {
-        fifo_.emplace_back(seen, pending_.begin()->second);
-        pending_.erase(pending_.begin());
-    }
-    while (!fifo_.empty() && seen - fifo_.front().first >= delay_tiles_) {
+    for (;;) {
+        while (!pending_.empty() && pending_.begin()->first <= at) {
+            fifo_.emplace_back(seen, pending_.begin()->second);
+            pending_.erase(pending_.begin());
+        }
+        if (fifo_.empty() || seen - fifo_.front().first < delay_tiles_) return;
         FeedbackMessage m = fifo_.front().second;
         fifo_.pop_front();
         apply_feedback(m, at);
