@@ -76,6 +76,15 @@ for sc in chess_motion spheres_motion; do
   echo
 done
 
+echo "### render_states (256x160, 4 spp; draws with less_equal, greater, greater_equal, always, equal, not_equal, never)"
+echo
+for a in oracle forward instant_feedback zmask packed_zmask tzslice; do run rs_$a render_states hiz.algorithm=$a; done
+header
+for a in oracle forward instant_feedback zmask packed_zmask tzslice; do row rs_$a "\`$a\`" rs_oracle rs_forward; done
+echo
+echo "Entries converted between the less and greater representations: ZMASK $(get rs_zmask .hiz.direction_switches), PACKED ZMASK $(get rs_packed_zmask .hiz.direction_switches), TZSLICE $(get rs_tzslice .hiz.direction_switches); feedback messages dropped after a raising write (instant feedback): $(get rs_instant_feedback .hiz.feedback_stale)."
+echo
+
 echo "### Feedback delay on large_terrain (Paper IV Fig. 7 style)"
 echo
 echo "Delay in tiles: hiz.feedback_delay_tiles with hiz.feedback_latency_ns=0 (the pipeline's own latency remains);"

@@ -163,6 +163,7 @@ CoarseDecision HizUnit::zmask_tile(const TileTxn& t, sc_time& at) {
         if (sub_cov_[size_t(k)].none()) continue;
         ZMaskEntry u = sub_entry_[size_t(k)];
         zmask_update(s.state.compare, s.state.depth_write, u, sub_cov_[size_t(k)], c.zmin_key, c.zmax_key);
+        direction_switches_ += u.dir != sub_entry_[size_t(k)].dir;
         if (same_entry(u, sub_entry_[size_t(k)])) continue;
         ++updates_;
         store_sub(t.tile_index, k, u, at);
@@ -247,6 +248,7 @@ CoarseDecision HizUnit::tzslice_tile(const TileTxn& t, sc_time& at) {
     if (dec == CoarseDecision::Cull) return dec;
     TzSliceEntry u = e;
     tzslice_forward_update(s.state.compare, s.state.depth_write, u, tz_cov_, c.zmin_key, c.zmax_key);
+    direction_switches_ += u.dir != e.dir;
     if (u.dir != e.dir || u.bound != e.bound) {
         ++updates_;
         tz_write(t.tile_index, u, at);
@@ -458,6 +460,7 @@ void HizUnit::report(nlohmann::json& st) const {
     st["hiz.feedback_stale"] = feedback_stale_;
     st["hiz.feedback_pending_at_end"] = uint64_t(pending_.size() + fifo_.size());
     if (delay_tiles_) st["hiz.feedback_delay_tiles"] = delay_tiles_;
+    if (zmask_ || tz_) st["hiz.direction_switches"] = direction_switches_;
     if (packed_) {
         st["hiz.packed_line_decodes"] = packed_line_decodes_;
         st["hiz.packed_writes_mask_forced"] = packed_forced_writes_;

@@ -128,6 +128,7 @@ private:
     void tz_write(uint32_t tile, const TzSliceEntry& e, const sc_time& at);
     void read_tile_keys(const TileTxn& t, std::vector<uint32_t>& keys);
     uint64_t tz_feedback_tightened_ = 0;
+    uint64_t direction_switches_ = 0;  // entries converted Less <-> Greater (ZMASK family, TZSLICE)
     CoarseDecision oracle_tile(const TileTxn& t);
     bool oracle_ = false;
     const SamplePattern* oracle_pattern_ = nullptr;

@@ -79,6 +79,10 @@ FrameResult replay(const HizCase& c, nlohmann::json* stats_out = nullptr) {
                 outside += k < e.zmin_key || k > e.zmax_key;
             }
     EXPECT_EQ(outside, 0u) << "final coarse buffer does not bound the final depth";
+    // render_states mixes less and greater draws: the conversions really happen.
+    if (sc == "render_states" && r.stats["hiz"].contains("direction_switches")) {
+        EXPECT_GT(r.stats["hiz"]["direction_switches"].get<uint64_t>(), 0u);
+    }
 
     // Same depth_buffer.hash as without HiZ.
     std::string args = "run --quiet --scene " + stochz_test::scene_path(std::string(c.scene) + ".json");
