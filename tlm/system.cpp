@@ -65,7 +65,7 @@ nlohmann::json nest_dotted(const nlohmann::json& flat) {
 namespace {
 
 // Top module: owns every block and the bindings.
-// Coarse-buffer bytes a depth tile: 8 for FORWARD, the ZMASK entries of its ZMASK tiles.
+// Coarse-buffer bytes a depth tile (the HiZ unit owns the layout of each algorithm).
 uint64_t hiz_bytes_per_tile(const Config& cfg, const TileGeometry&) { return HizUnit::coarse_bytes_per_tile(cfg); }
 
 std::unique_ptr<Memory> make_memory(const Config& cfg, const MemoryMap& map) {
