@@ -15,6 +15,7 @@
 #include "testbench/system/cli_util.h"
 #include "testbench/system/reference.h"
 #include "tlm/config.h"
+#include "tlm/hiz_unit.h"
 #include "tlm/system.h"
 
 using namespace stochz;
@@ -194,4 +195,30 @@ TEST(HizSystem, BadHizConfigNamesTheField) {
         EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;
         std::filesystem::remove_all(out);
     }
+}
+
+// Coarse-buffer sizes a depth tile (8x8 pixels x 4 samples) and the PACKED
+// ZMASK HiZ cache counted in 112 B plain lines.
+TEST(HizSystem, CoarseBufferAndPackedCacheSizes) {
+    Config cfg;
+    cfg.hiz.algorithm = "forward";
+    EXPECT_EQ(HizUnit::coarse_bytes_per_tile(cfg), 8u);
+    cfg.hiz.algorithm = "zmask";  // 8 ZMASK tiles of 32 samples, 32 B each
+    EXPECT_EQ(HizUnit::coarse_bytes_per_tile(cfg), 256u);
+    cfg.hiz.algorithm = "tzslice";  // 16 slices x 4 B: 2 bits a sample
+    EXPECT_EQ(HizUnit::coarse_bytes_per_tile(cfg), 64u);
+    cfg.hiz.algorithm = "packed_zmask";  // 2 PACKED tiles x 16 B: 1 bit a sample
+    EXPECT_EQ(HizUnit::coarse_bytes_per_tile(cfg) * 8, uint64_t(8 * 8 * 4));
+    for (uint32_t kb : {16u, 8u, 32u, 64u}) {
+        cfg.cache.hiz = CacheConfig{kb, 4, 1, 64};
+        CacheConfig k = HizUnit::cache_config(cfg);
+        const uint64_t lines = uint64_t(k.size_kb) * 1024 / 64;
+        EXPECT_EQ(lines % 4, 0u);
+        EXPECT_LE(lines * 112, uint64_t(kb) * 1024) << kb << " kB: the plain lines must fit";
+        EXPECT_GT((lines + 16) * 112, uint64_t(kb) * 1024) << kb << " kB: at most a kB of 64 B lines short";
+    }
+    cfg.cache.hiz = CacheConfig{16, 4, 1, 64};
+    EXPECT_EQ(HizUnit::cache_config(cfg).size_kb, 9u);  // 144 lines = 15.75 kB of 112 B lines
+    cfg.hiz.algorithm = "zmask";
+    EXPECT_EQ(HizUnit::cache_config(cfg).size_kb, 16u);
 }
