@@ -9,6 +9,9 @@
 //   back-pressure: a slow consumer makes HiZ accept later tiles later (FIFO
 //     depth + tiles in flight)
 //   algorithm "none": every tile ambiguous, no coarse-buffer traffic
+//   feedback: a message waits hiz.feedback_delay_tiles tiles (0, 3, 7)
+//   PACKED ZMASK: tiles stay plain while the HiZ cache holds their line and
+//     come back decoded (rounded outwards) after it was evicted
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -397,3 +400,73 @@ void feedback_delay_case(uint64_t N) {
 TEST(HizUnitTb, FeedbackDelay0TilesAppliesAtOnce) { feedback_delay_case(0); }
 TEST(HizUnitTb, FeedbackDelay3TilesAppliesAfter3) { feedback_delay_case(3); }
 TEST(HizUnitTb, FeedbackDelay7TilesAppliesAfter7) { feedback_delay_case(7); }
+
+// PACKED ZMASK cache model: while the HiZ cache holds a line, its tiles stay
+// plain (32-bit bounds); once evicted, they come back decoded from the packed
+// 64 B line (4e11m bounds rounded outwards). Tile 0 is covered whole at depth
+// key Z, which 4e11m cannot represent: a probe at [Z, Z + 10] (Less) is culled
+// against the plain zmax = Z, and no longer after 20 other lines have pushed
+// line 0 out of a 16-line cache.
+TEST(HizUnitTb, PackedTilesStayPlainWhileCachedAndDecodeAfterEviction) {
+    Config cfg;
+    cfg.hiz.algorithm = "packed_zmask";
+    cfg.timing.mode = "functional";
+    cfg.depth.format = DepthFormat::Unorm24;
+    cfg.cache.hiz = CacheConfig{1, 0, 1, 64};  // 16 lines, fully associative, LRU
+    const uint32_t Z = 0x123457;
+    ASSERT_GT(unpack_key_up(DepthFormat::Unorm24, pack_key_up(DepthFormat::Unorm24, Z)), Z) << "Z must round";
+    const TileGeometry geo = make_tile_geometry(cfg, 256, 64);  // 32 x 8 tiles, 2 tiles a packed line
+    struct Lane : sc_module {
+        MemoryMap map;
+        PipeInitiatorSocket<TileTxn> drive{"drive"};
+        PipeInitiatorSocket<FeedbackTxn> feedback{"feedback"};
+        HizUnit hiz;
+        CacheBlock cache;
+        Memory mem;
+        TileSink sink{"sink"};
+        Lane(sc_module_name n, const Config& c, const TileGeometry& g)
+            : sc_module(n), map(g, HizUnit::coarse_bytes_per_tile(c)), hiz("hiz", c, map),
+              cache("hiz_cache", HizUnit::cache_config(c), c.timing.clock_mhz, c.timed()),
+              mem("mem", map.end, ns(60)) {
+            drive.bind(hiz.tiles_in);
+            feedback.bind(hiz.feedback_in);
+            hiz.tiles_out.bind(sink.in);
+            hiz.to_cache.bind(cache.target);
+            cache.to_memory.bind(mem.target);
+            hiz.fast_clear(mem.data());
+            hiz.set_cache_residency([this](uint64_t a) { CacheModel::Slot s; return cache.model().find(a, s); });
+        }
+    };
+    auto lane = std::make_unique<Lane>("plane", cfg, geo);
+    ASSERT_EQ(lane->map.hiz_bytes, 32u);
+    TileStream s;
+    auto full = [&] { for (int i = 0; i < 256; ++i) s.cov.back().mask.set(i); };
+    s.add(0, CompareFunc::Less, true, Z, Z, true);  // occluder: the whole tile at Z
+    full();
+    s.add(0, CompareFunc::Less, false, Z, Z + 10, true);  // probe while line 0 is cached
+    full();
+    for (uint32_t k = 1; k <= 20; ++k) {  // tiles 2k: 20 other packed lines
+        s.add(2 * k, CompareFunc::Less, false, 0x10, 0x20, true);
+        full();
+    }
+    s.add(0, CompareFunc::Less, false, Z, Z + 10, true);  // probe after eviction
+    full();
+    s.link();
+    std::vector<CoarseDecisionRecord> log;
+    lane->hiz.record_decisions(&log);
+    auto run = std::make_unique<Runner>("prunner", [&] {
+        for (auto& t : s.txn) {
+            sc_time d = SC_ZERO_TIME;
+            lane->drive.send(t, d);
+        }
+    });
+    sc_start();
+    ASSERT_TRUE(run->finished);
+    ASSERT_EQ(log.size(), s.txn.size());
+    EXPECT_EQ(log[1].decision, CoarseDecision::Cull) << "plain zmax = Z while cached";
+    EXPECT_EQ(log.back().decision, CoarseDecision::Ambiguous) << "packed zmax > Z after the eviction";
+    nlohmann::json st;
+    lane->hiz.report(st);
+    EXPECT_EQ(st["hiz.packed_line_decodes"].get<uint64_t>(), 22u);  // line 0 twice, 20 others once
+    EXPECT_EQ(lane->cache.misses(), 22u);
+}
