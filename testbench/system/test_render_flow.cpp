@@ -195,6 +195,15 @@ FLOW_TEST(render_flow, 4, zmask)
 FLOW_TEST(render_flow, 16, none)
 FLOW_TEST(render_flow, 16, forward)
 FLOW_TEST(render_flow, 16, zmask)
+// PACKED ZMASK (128-sample tiles) and TZSLICE under the same render-state rules.
+FLOW_TEST(foliage, 4, packed_zmask)
+FLOW_TEST(foliage, 16, packed_zmask)
+FLOW_TEST(foliage, 4, tzslice)
+FLOW_TEST(foliage, 16, tzslice)
+FLOW_TEST(render_flow, 4, packed_zmask)
+FLOW_TEST(render_flow, 16, packed_zmask)
+FLOW_TEST(render_flow, 4, tzslice)
+FLOW_TEST(render_flow, 16, tzslice)
 
 TEST(RenderFlow, render_flow_complementary_oracle) {
     check("render_flow", {"hiz.algorithm=oracle", "depth.format=float32_complementary"});
@@ -354,6 +363,10 @@ TEST(RenderFlow, PlainWallSetsZmaxFromFullCoverageForward) { plain_wall("hiz.alg
 TEST(RenderFlow, PlainWallSetsZmaxFromFullCoverageZmask) { plain_wall("hiz.algorithm=zmask"); }
 TEST(RenderFlow, DiscardWallNeverGetsZmaxFromFullCoverageForward) { discard_wall_check("hiz.algorithm=forward"); }
 TEST(RenderFlow, DiscardWallNeverGetsZmaxFromFullCoverageZmask) { discard_wall_check("hiz.algorithm=zmask"); }
+TEST(RenderFlow, DiscardWallNeverGetsZmaxFromFullCoveragePackedZmask) {
+    discard_wall_check("hiz.algorithm=packed_zmask");
+}
+TEST(RenderFlow, DiscardWallNeverGetsZmaxFromFullCoverageTzslice) { discard_wall_check("hiz.algorithm=tzslice"); }
 
 // Bad values of the new keys: exit 2, one line naming the file and the key.
 TEST(RenderFlow, BadShaderStateJsonExits2NamingTheField) {
