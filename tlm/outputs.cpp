@@ -45,6 +45,61 @@ void ramp(double t, uint8_t* rgb) {
     for (int c = 0; c < 3; ++c) rgb[c] = uint8_t(255.0 * (stops[i][c] * (1 - f) + stops[i + 1][c] * f));
 }
 
+// HiZ coarse-buffer error: per screen tile, the final coarse zmax minus the
+// exact zmax of the tile's samples (in d), the largest over its sample
+// groups; log-scaled false colour, black where the bound is exact. Also
+// writes the figures behind it to hiz_coarse_error.json.
+void write_coarse_error(const fs::path& dir, const Config& cfg, const FrameResult& r, const std::vector<uint8_t>& img) {
+    const TileGeometry& g = r.tile_geometry;
+    if (r.coarse.size() != size_t(g.tile_count()) || g.width != r.width) return;
+    const DepthFormat f = cfg.depth.format;
+    const int W = r.width, H = r.height, S = r.spp, n = g.n();
+    const uint32_t clear_key = depth_key(f, clear_word(f));
+    std::vector<double> err(size_t(g.screen_tiles()), 0.0);
+    double max_err = 0, sum_err = 0;
+    uint64_t exact_tiles = 0;
+    for (int grp = 0; grp < g.groups(); ++grp)
+        for (int ty = 0; ty < g.tiles_y(); ++ty)
+            for (int tx = 0; tx < g.tiles_x(); ++tx) {
+                uint32_t exact = 0;
+                for (int y = ty * g.tile_h; y < std::min(H, (ty + 1) * g.tile_h); ++y)
+                    for (int x = tx * g.tile_w; x < std::min(W, (tx + 1) * g.tile_w); ++x)
+                        for (int slot = 0; slot < n; ++slot)
+                            exact = std::max(exact, depth_key(f, r.depth[(size_t(y) * W + x) * S + g.member(grp, slot)]));
+                const uint32_t coarse = std::min(r.coarse[size_t(g.tile_index(tx, ty, grp))].zmax_key, clear_key);
+                const double e = coarse > exact
+                                     ? decode_depth(f, key_to_stored(f, coarse)) - decode_depth(f, key_to_stored(f, exact))
+                                     : 0.0;
+                double& te = err[size_t(ty) * g.tiles_x() + tx];
+                te = std::max(te, std::fabs(e));
+                max_err = std::max(max_err, std::fabs(e));
+                sum_err += std::fabs(e);
+                exact_tiles += coarse <= exact;
+            }
+    std::vector<uint8_t> out(img.size());
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const size_t p = size_t(y) * W + x;
+            const double e = err[size_t(y / g.tile_h) * g.tiles_x() + x / g.tile_w];
+            uint8_t* o = &out[p * 3];
+            if (e <= 0) {
+                for (int k = 0; k < 3; ++k) o[k] = uint8_t(img[p * 3 + k] / 4);
+            } else {
+                // log scale from 1e-6 of depth to the frame's largest error
+                const double lo = std::log10(1e-6), hi = std::log10(std::max(max_err, 2e-6));
+                ramp((std::log10(std::max(e, 1e-6)) - lo) / (hi - lo), o);
+            }
+        }
+    stbi_write_png((dir / "hiz_coarse_error.png").string().c_str(), W, H, 3, out.data(), W * 3);
+    json j = {{"what", "coarse zmax minus exact zmax per tile, in d = z/w (largest over sample groups)"},
+              {"scale", "log10, 1e-6 (dark) to max_error (bright); black: bound exact"},
+              {"max_error", max_err},
+              {"mean_error", g.tile_count() ? sum_err / g.tile_count() : 0.0},
+              {"tiles", g.tile_count()},
+              {"tiles_exact", exact_tiles}};
+    write_text(dir / "hiz_coarse_error.json", j.dump(2) + "\n");
+}
+
 void write_images(const fs::path& dir, const Config& cfg, const FrameResult& r) {
     fs::create_directories(dir);
     const int W = r.width, H = r.height, S = r.spp;
@@ -95,6 +150,7 @@ void write_images(const fs::path& dir, const Config& cfg, const FrameResult& r) 
             }
         }
     stbi_write_png((dir / "hiz_culled.png").string().c_str(), W, H, 3, cul.data(), W * 3);
+    write_coarse_error(dir, cfg, r, img);
 }
 
 }  // namespace
