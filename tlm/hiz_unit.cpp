@@ -1,5 +1,7 @@
 #include "tlm/hiz_unit.h"
 
+#include <algorithm>
+
 #include <cstring>
 
 #include "rtl_models/codec.h"
@@ -127,6 +129,7 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
     sc_time done = at;
     if (dec != CoarseDecision::Cull) {
         sc_time d = timed_ ? at - now : SC_ZERO_TIME;
+        if (feedback_) sent_[(uint64_t(t.triangle_id) << 32) | t.tile_index] = {seen, at};
         tiles_out.send(t, d);
         done = now + d;
         // The depth unit has tested (and written) the tile when send returns
@@ -440,7 +443,16 @@ void HizUnit::drain_feedback(sc_time& at, uint64_t seen) {
     }
 }
 
+void HizUnit::observe_feedback(const FeedbackMessage& m, const sc_time& at) {
+    auto it = sent_.find((uint64_t(m.triangle_id) << 32) | m.tile_index);
+    if (it == sent_.end()) return;
+    observed_delay_tiles_.push_back(tested_ - it->second.seq - 1);
+    if (at > it->second.at) observed_delay_ns_sum_ += (at - it->second.at).to_seconds() * 1e9;
+    sent_.erase(it);
+}
+
 void HizUnit::apply_feedback(const FeedbackMessage& m, sc_time& at) {
+    observe_feedback(m, at);
     if (m.triangle_id + 1 < last_raise_[m.tile_index]) { ++feedback_stale_; return; }
     // Since that triangle, writes only lowered depths: the tile's true zmax is
     // at most the message's. zmin is left alone (it only ever moves down).
@@ -473,6 +485,20 @@ void HizUnit::report(nlohmann::json& st) const {
     st["hiz.feedback_stale"] = feedback_stale_;
     st["hiz.feedback_pending_at_end"] = uint64_t(pending_.size() + fifo_.size());
     if (delay_tiles_) st["hiz.feedback_delay_tiles"] = delay_tiles_;
+    if (!observed_delay_tiles_.empty()) {
+        // Measured delay from a tile's HiZ test to its feedback being applied:
+        // tiles HiZ processed in between, and simulated ns.
+        std::vector<uint64_t> v = observed_delay_tiles_;
+        std::sort(v.begin(), v.end());
+        double sum = 0;
+        for (uint64_t x : v) sum += double(x);
+        st["hiz.feedback_observed.messages"] = uint64_t(v.size());
+        st["hiz.feedback_observed.delay_tiles_mean"] = sum / double(v.size());
+        st["hiz.feedback_observed.delay_tiles_p50"] = v[v.size() / 2];
+        st["hiz.feedback_observed.delay_tiles_p99"] = v[std::min(v.size() - 1, v.size() * 99 / 100)];
+        st["hiz.feedback_observed.delay_tiles_max"] = v.back();
+        st["hiz.feedback_observed.delay_ns_mean"] = observed_delay_ns_sum_ / double(v.size());
+    }
     if (zmask_ || tz_) st["hiz.direction_switches"] = direction_switches_;
     if (packed_) {
         st["hiz.packed_line_decodes"] = packed_line_decodes_;

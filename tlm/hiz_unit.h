@@ -34,6 +34,7 @@
 // The cache's capacity is counted in 112 B lines (cache_config()).
 #pragma once
 #include <deque>
+#include <unordered_map>
 #include <functional>
 #include <map>
 #include <vector>
@@ -155,6 +156,14 @@ private:
     uint64_t delay_tiles_ = 0;
     std::vector<uint32_t> last_raise_;  // per tile: 1 + id of the last triangle that may raise depths
     uint64_t feedback_applied_ = 0, feedback_tightened_ = 0, feedback_stale_ = 0;
+    // Observed feedback delay (Paper IV Fig. 7's x axis, measured): for each
+    // tile sent downstream, HiZ's tile count and time then; at apply time the
+    // message's delay in tiles HiZ processed meanwhile and in ns.
+    struct SentTile { uint64_t seq; sc_core::sc_time at; };
+    std::unordered_map<uint64_t, SentTile> sent_;
+    std::vector<uint64_t> observed_delay_tiles_;
+    double observed_delay_ns_sum_ = 0;
+    void observe_feedback(const FeedbackMessage& m, const sc_core::sc_time& at);
 
     bool enabled_, zmask_;
     int zn_, zl_;
