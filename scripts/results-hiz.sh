@@ -102,3 +102,36 @@ for ns in 1000 10000 100000 1000000; do
 done
 row lt_forward "FORWARD (infinite delay)" lt_oracle lt_forward
 row lt_z2 "ZMASK" lt_oracle lt_forward
+
+echo
+echo "### Feedback delay from the pipeline itself (hiz.algorithm=feedback, no added delay)"
+echo
+echo "No FIFO or latency added (hiz.feedback_latency_ns=0): the delay is what the timed pipeline makes of"
+echo "memory latency, depth-cache size, tiles in flight and (foliage) late-Z shading cost. Measured per"
+echo "message from the tile's HiZ test to its feedback being applied (hiz.feedback_observed.*)."
+echo
+echo "| scene | pipeline | observed delay, tiles (mean / p99) | ns (mean) | culled of ORACLE | depth+HiZ vs FORWARD |"
+echo "|---|---|---:|---:|---:|---:|"
+prow() {  # name scene-label label oracle forward
+  echo "| $2 | $3 | $(get "$1" .hiz.feedback_observed.delay_tiles_mean | xargs printf '%.1f') / $(get "$1" .hiz.feedback_observed.delay_tiles_p99) | $(get "$1" .hiz.feedback_observed.delay_ns_mean | xargs printf '%.0f') | $(pct "$(get "$1" .hiz.culled_16)" "$(get "$4" .hiz.culled_16)") | $(pct "$(dh "$1")" "$(dh "$5")") |"
+}
+for lat in 50 400 2000 8000; do
+  run lt_pl$lat large_terrain hiz.algorithm=feedback hiz.feedback_latency_ns=0 memory.latency_ns=$lat
+  prow lt_pl$lat large_terrain "memory.latency_ns=$lat" lt_oracle lt_forward
+done
+for kb in 2 8 128; do
+  run lt_pc$kb large_terrain hiz.algorithm=feedback hiz.feedback_latency_ns=0 cache.depth.size_kb=$kb
+  run lt_pc${kb}_o large_terrain hiz.algorithm=oracle cache.depth.size_kb=$kb
+  run lt_pc${kb}_f large_terrain hiz.algorithm=forward cache.depth.size_kb=$kb
+  prow lt_pc$kb large_terrain "cache.depth.size_kb=$kb" lt_pc${kb}_o lt_pc${kb}_f
+done
+for tif in 1 32; do
+  run lt_pt$tif large_terrain hiz.algorithm=feedback hiz.feedback_latency_ns=0 ztest.tiles_in_flight=$tif
+  prow lt_pt$tif large_terrain "ztest.tiles_in_flight=$tif" lt_oracle lt_forward
+done
+run fol_o foliage hiz.algorithm=oracle
+run fol_f foliage hiz.algorithm=forward
+for spc in 32 4 1; do
+  run fol_s$spc foliage hiz.algorithm=feedback hiz.feedback_latency_ns=0 shader.samples_per_cycle=$spc
+  prow fol_s$spc foliage "shader.samples_per_cycle=$spc (late-Z leaves)" fol_o fol_f
+done
