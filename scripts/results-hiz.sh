@@ -129,6 +129,10 @@ for tif in 1 32; do
   run lt_pt$tif large_terrain hiz.algorithm=feedback hiz.feedback_latency_ns=0 ztest.tiles_in_flight=$tif
   prow lt_pt$tif large_terrain "ztest.tiles_in_flight=$tif" lt_oracle lt_forward
 done
+for fd in 64 512 4096; do  # a deep queue between HiZ and the depth unit, filled by slow memory
+  run lt_pf$fd large_terrain hiz.algorithm=feedback hiz.feedback_latency_ns=0 memory.latency_ns=2000 ztest.fifo_depth=$fd
+  prow lt_pf$fd large_terrain "memory.latency_ns=2000, ztest.fifo_depth=$fd" lt_oracle lt_forward
+done
 run fol_o foliage hiz.algorithm=oracle
 run fol_f foliage hiz.algorithm=forward
 for spc in 32 4 1; do
