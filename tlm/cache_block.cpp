@@ -29,8 +29,9 @@ CacheBlock::CacheBlock(sc_module_name name, const CacheConfig& cfg, double clock
 sc_time CacheBlock::memory_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at) {
     const sc_time now = sc_time_stamp();
     sc_time done = at;
-    for (uint32_t off = 0; off < model_.line_bytes(); off += transaction_bytes_) {
-        prepare_line(mem_gp_, cmd, addr + off, data + off, transaction_bytes_);
+    const uint32_t step = whole_line_memory_ ? model_.line_bytes() : transaction_bytes_;
+    for (uint32_t off = 0; off < model_.line_bytes(); off += step) {
+        prepare_line(mem_gp_, cmd, addr + off, data + off, step);
         sc_time d = timed_ ? at - now : SC_ZERO_TIME;
         to_memory->b_transport(mem_gp_, d);
         if (mem_gp_.is_response_error())
@@ -40,7 +41,31 @@ sc_time CacheBlock::memory_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* 
     return timed_ ? done : now;
 }
 
-void CacheBlock::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
+sc_time CacheBlock::write_back(uint64_t addr, uint8_t* data, const sc_time& at) {
+    sc_time done;
+    if (evict_hook_ && evict_hook_(addr, data, at, done)) {
+        ++hooked_;
+        return done;
+    }
+    ++writebacks_;
+    return memory_access(tlm::TLM_WRITE_COMMAND, addr, data, at);
+}
+
+bool CacheBlock::peek(uint64_t addr, uint8_t* sector) const {
+    CacheModel::Slot slot;
+    if (!model_.find(addr, slot)) return false;
+    std::memcpy(sector, const_cast<CacheModel&>(model_).data(slot) + (addr - model_.line_addr(addr)), kLineBytes);
+    return true;
+}
+
+void CacheBlock::drop(uint64_t addr) {
+    CacheModel::Slot slot;
+    if (!model_.find(addr, slot)) return;
+    model_.invalidate(slot);
+    ++dropped_;
+}
+
+void CacheBlock::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
     const uint64_t addr = gp.get_address();
     if (gp.get_data_length() != kLineBytes || addr % kLineBytes || gp.get_byte_enable_ptr()) {
         gp.set_response_status(tlm::TLM_BURST_ERROR_RESPONSE);
@@ -65,11 +90,8 @@ void CacheBlock::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
         sc_time wb_done = t;
         if (v.valid) {
             ++evictions_;
-            if (v.dirty) {
-                ++writebacks_;
-                // Posted write-back; the fill waits only for the bus slot ordering.
-                wb_done = memory_access(tlm::TLM_WRITE_COMMAND, v.addr, model_.data(slot), t);
-            }
+            // Posted write-back; the fill waits only for the bus slot ordering.
+            if (v.dirty) wb_done = write_back(v.addr, model_.data(slot), t);
         }
         // A read needs the line; so does a write that covers only part of it.
         if (gp.is_read() || model_.line_bytes() > kLineBytes)
@@ -90,7 +112,7 @@ void CacheBlock::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
     delay = timed_ ? t + hit_time_ - now : SC_ZERO_TIME;
 }
 
-unsigned int CacheBlock::transport_dbg(tlm::tlm_generic_payload& gp) {
+unsigned int CacheBlock::transport_dbg(int, tlm::tlm_generic_payload& gp) {
     // Debug accesses see and update the cached copy when there is one, and
     // never change the replacement state.
     CacheModel::Slot slot;
@@ -109,8 +131,7 @@ sc_time CacheBlock::flush(const sc_time& at) {
     sc_time last = at;
     sc_time t = at;
     model_.for_each_dirty([&](uint64_t addr, uint8_t* data) {
-        ++writebacks_;
-        sc_time done = memory_access(tlm::TLM_WRITE_COMMAND, addr, data, t);
+        sc_time done = write_back(addr, data, t);
         if (timed_) t += port_slot_;
         last = max_t(last, done);
     });
@@ -123,6 +144,8 @@ void CacheBlock::report(nlohmann::json& st, const std::string& p) const {
     st[p + ".evictions"] = evictions_;
     st[p + ".writebacks"] = writebacks_;
     st[p + ".hits_waiting_for_fill"] = hits_on_fill_;
+    if (evict_hook_) st[p + ".evictions_taken_by_codec"] = hooked_;
+    if (dropped_) st[p + ".lines_dropped"] = dropped_;
 }
 
 }  // namespace stochz

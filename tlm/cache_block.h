@@ -9,7 +9,15 @@
 //         writer owns the line, as after a fast clear or a full-line update);
 //         with longer lines a write miss fetches the rest of the line.
 // The port is booked by time slot (one access a cycle).
+//
+// For the compressed depth cache (tlm/codec_unit.h): several clients may bind
+// `target` (the depth unit and the pre-cache codec; the depth unit and the
+// post-cache codec on the tile-table cache); with whole_line_memory a miss or
+// eviction is one transaction of the whole line (a post-cache codec takes a
+// whole tile); an eviction hook may take a dirty victim over (hybrid codec);
+// peek() and drop() look at and discard lines without traffic.
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -17,7 +25,7 @@
 #include <systemc>
 #include <tlm>
 #include <tlm_utils/simple_initiator_socket.h>
-#include <tlm_utils/simple_target_socket.h>
+#include <tlm_utils/multi_passthrough_target_socket.h>
 
 #include "rtl_models/cache_model.h"
 #include "tlm/config.h"
@@ -27,7 +35,7 @@ namespace stochz {
 
 class CacheBlock : public sc_core::sc_module {
 public:
-    tlm_utils::simple_target_socket<CacheBlock> target;
+    tlm_utils::multi_passthrough_target_socket<CacheBlock> target;
     tlm_utils::simple_initiator_socket<CacheBlock> to_memory;
 
     CacheBlock(sc_core::sc_module_name name, const CacheConfig& cfg, double clock_mhz, bool timed,
@@ -44,11 +52,30 @@ public:
     void report(nlohmann::json& stats, const std::string& prefix) const;
     const CacheModel& model() const { return model_; }
     // Debug access (no time, no replacement change): the cached copy or memory.
-    unsigned int debug_access(tlm::tlm_generic_payload& gp) { return transport_dbg(gp); }
+    unsigned int debug_access(tlm::tlm_generic_payload& gp) { return transport_dbg(0, gp); }
+
+    // A miss or eviction moves the whole line as one transaction (post-cache codec).
+    void set_whole_line_memory(bool on) { whole_line_memory_ = on; }
+    // Called for a dirty victim (eviction or flush) before its write-back, with
+    // the line's data and the time it leaves; returns true if it wrote the
+    // line elsewhere itself (then no write-back), with `done` its completion.
+    using EvictHook = std::function<bool(uint64_t addr, const uint8_t* data, const sc_time& at, sc_time& done)>;
+    void set_evict_hook(EvictHook h) { evict_hook_ = std::move(h); }
+    // The 64-byte sector at addr if cached (no time, no replacement change).
+    bool peek(uint64_t addr, uint8_t* sector) const;
+    // Discards the line holding addr without writing it back (its data is dead).
+    void drop(uint64_t addr);
+    // A whole line straight to the next level at `at` (for an eviction hook).
+    sc_time write_to_memory(uint64_t addr, uint8_t* data, const sc_time& at) {
+        return memory_access(tlm::TLM_WRITE_COMMAND, addr, data, at);
+    }
+    uint64_t dropped() const { return dropped_; }
 
 private:
-    void b_transport(tlm::tlm_generic_payload& gp, sc_time& delay);
-    unsigned int transport_dbg(tlm::tlm_generic_payload& gp);
+    void b_transport(int id, tlm::tlm_generic_payload& gp, sc_time& delay);
+    unsigned int transport_dbg(int id, tlm::tlm_generic_payload& gp);
+    // Writes back a dirty victim (or hands it to the hook); returns the completion time.
+    sc_time write_back(uint64_t addr, uint8_t* data, const sc_time& at);
     // A whole line to or from memory at absolute time `at` (line_bytes /
     // transaction_bytes transactions); returns the last one's completion time.
     sc_time memory_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at);
@@ -60,7 +87,10 @@ private:
     uint32_t transaction_bytes_;
     std::vector<sc_time> ready_;
     int trace_ = -1;  // per slot: when its fill completes (a hit waits for it)
-    uint64_t hits_ = 0, misses_ = 0, evictions_ = 0, writebacks_ = 0, hits_on_fill_ = 0;
+    uint64_t hits_ = 0, misses_ = 0, evictions_ = 0, writebacks_ = 0, hits_on_fill_ = 0, dropped_ = 0,
+             hooked_ = 0;
+    bool whole_line_memory_ = false;
+    EvictHook evict_hook_;
     tlm::tlm_generic_payload mem_gp_;
 };
 

@@ -25,8 +25,12 @@ json default_config_json() {
         {"codec",
          {{"name", c.codec.name},
           {"placement", c.codec.placement},
+          {"depth_offset", {{"update", c.codec.do_update}, {"ref_bits", c.codec.do_ref_bits}}},
+          {"plane", {{"max_planes", c.codec.pe_max_planes}}},
           {"compress_cycles", c.codec.compress_cycles},
-          {"decompress_cycles", c.codec.decompress_cycles}}},
+          {"compress_interval_cycles", c.codec.compress_interval_cycles},
+          {"decompress_cycles", c.codec.decompress_cycles},
+          {"decompress_interval_cycles", c.codec.decompress_interval_cycles}}},
         {"cache", {{"depth", cache(c.cache.depth)}, {"hiz", cache(c.cache.hiz)},
                    {"tile_table", cache(c.cache.tile_table)}}},
         {"memory",
@@ -169,6 +173,41 @@ struct Reader {
 };
 
 bool pow2(uint64_t v) { return v && !(v & (v - 1)); }
+
+// Codec x placement x cache combinations the model implements (tlm/codec_unit.h).
+void check_codec_combination(const Config& c, const std::string& file) {
+    const Config::Codec& k = c.codec;
+    if (!k.compressing()) return;  // RAW: the placement changes nothing
+    const auto codec = make_codec(k.options());
+    const bool fn = codec->needs_functions();
+    const uint64_t tile_bytes = uint64_t(c.raster.tile_width) * c.raster.tile_height * c.tile_samples() * 4;
+    if (k.placement == "hybrid" && k.name != "depth_offset")
+        throw input_error(file, "codec.placement",
+                          "hybrid (opportunistic pre-cache + brute-force post-cache depth offset) needs codec.name=depth_offset");
+    if (k.do_update == "opportunistic" && k.placement == "post")
+        throw input_error(file, "codec.depth_offset.update",
+                          "opportunistic depth offset needs the triangle's HiZ bounds: placement pre or hybrid");
+    if (fn && k.placement == "post")
+        throw input_error(file, "codec.placement",
+                          "\"" + k.name + "\" stores the rasterizer's depth functions and runs pre-cache only (Paper I)");
+    if (fn && c.raster.descriptor_origin == "grid8" && (c.raster.tile_width > 8 || c.raster.tile_height > 8))
+        throw input_error(file, "raster.descriptor_origin",
+                          "grid8 re-bases descriptors per 8x8 block: a function codec needs tiles of at most 8x8 pixels");
+    if (k.placement == "post") {
+        // The post-cache depth cache allocates whole tiles.
+        const uint64_t lines = uint64_t(c.cache.depth.size_kb) * 1024 / tile_bytes;
+        if (lines == 0)
+            throw input_error(file, "cache.depth.size_kb",
+                              "a post-cache depth cache holds whole tiles of " + std::to_string(tile_bytes) + " bytes");
+        if (c.cache.depth.ways && c.cache.depth.ways <= lines && lines % c.cache.depth.ways)
+            throw input_error(file, "cache.depth.ways",
+                              "post-cache depth cache of " + std::to_string(lines) + " tiles is not a multiple of " +
+                                  std::to_string(c.cache.depth.ways) + " ways");
+    } else if (c.cache.depth.line_bytes != kLineBytes) {
+        throw input_error(file, "cache.depth.line_bytes",
+                          "a pre-cache (compressed) depth cache keys 64-byte lines");
+    }
+}
 }  // namespace
 
 Config parse_config(const json& cfg, const std::string& file) {
@@ -183,11 +222,29 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.hiz.feedback_latency_ns = r.f("hiz.feedback_latency_ns", 0.0, 1e9);
     c.hiz.zmask_samples = uint32_t(r.u("hiz.zmask_samples", 16, 128));
     if (!pow2(c.hiz.zmask_samples)) throw input_error(file, "hiz.zmask_samples", "must be 16, 32, 64 or 128");
-    c.codec.name = r.s("codec.name", {"raw", "depth_offset", "plane", "combined", "anchor", "aham11", "gpe"},
-                       {"raw"});
-    c.codec.placement = r.s("codec.placement", {"pre", "post"}, {"pre", "post"});
+    c.codec.placement = r.s("codec.placement", {"pre", "post", "hybrid"}, {"pre", "post", "hybrid"});
+    c.codec.do_update = r.s("codec.depth_offset.update", {"brute", "opportunistic"}, {"brute", "opportunistic"});
+    c.codec.do_ref_bits = uint32_t(r.u("codec.depth_offset.ref_bits", 16, 32));
+    if (c.codec.do_ref_bits != 16 && c.codec.do_ref_bits != 32)
+        throw input_error(file, "codec.depth_offset.ref_bits", "must be 16 or 32");
+    c.codec.pe_max_planes = uint32_t(r.u("codec.plane.max_planes", 1, 8));
     c.codec.compress_cycles = uint32_t(r.u("codec.compress_cycles", 0, 100000));
+    c.codec.compress_interval_cycles = uint32_t(r.u("codec.compress_interval_cycles", 0, 100000));
     c.codec.decompress_cycles = uint32_t(r.u("codec.decompress_cycles", 0, 100000));
+    c.codec.decompress_interval_cycles = uint32_t(r.u("codec.decompress_interval_cycles", 0, 100000));
+    {
+        // The codec is implemented when make_codec builds it (rtl_models/codec.cpp).
+        const std::string name = r.at("codec.name").get<std::string>();
+        bool known = false;
+        for (const char* a : {"raw", "depth_offset", "plane", "combined", "anchor", "aham11", "aham11_do", "gpe"})
+            known = known || name == a;
+        if (!known)
+            throw input_error(file, "codec.name", "unknown value \"" + name +
+                              "\" (expected raw | depth_offset | plane | combined | anchor | aham11 | aham11_do | gpe)");
+        c.codec.name = name;
+        if (!make_codec(c.codec.options()))
+            throw input_error(file, "codec.name", "\"" + name + "\" is not implemented yet");
+    }
     auto cache = [&](const std::string& p, CacheConfig& k) {
         k.size_kb = uint32_t(r.u(p + ".size_kb", 1, 1u << 20));
         k.ways = uint32_t(r.u(p + ".ways", 0, 64));
@@ -259,6 +316,7 @@ Config parse_config(const json& cfg, const std::string& file) {
         throw input_error(file, "raster.tile_width",
                           "tile of " + std::to_string(tile_samples) +
                               " samples is not a whole number of 64-byte lines (needs 16n samples)");
+    check_codec_combination(c, file);
     return c;
 }
 

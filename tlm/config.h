@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "rtl_models/codec.h"
 #include "rtl_models/depth_format.h"
 
 namespace stochz {
@@ -29,9 +30,24 @@ struct Config {
         double feedback_latency_ns = 100.0; // feedback: extra delay of a zmax message on its way to HiZ
     } hiz;
     struct Codec {
-        std::string name = "raw";
-        std::string placement = "post";
-        uint32_t compress_cycles = 4, decompress_cycles = 2;
+        std::string name = "raw";          // raw | depth_offset | plane | combined | anchor | aham11 | aham11_do | gpe
+        std::string placement = "post";    // pre | post | hybrid (Paper I; tlm/codec_unit.h)
+        std::string do_update = "brute";   // codec.depth_offset.update: brute | opportunistic (Paper I §3.2)
+        uint32_t do_ref_bits = 16;         // codec.depth_offset.ref_bits: 16 (Paper I) | 32
+        uint32_t pe_max_planes = 4;        // codec.plane.max_planes
+        // Latency (cycles from start to result) and throughput (cycles between
+        // tile starts) of the compressor and the decompressor.
+        uint32_t compress_cycles = 4, compress_interval_cycles = 1;
+        uint32_t decompress_cycles = 2, decompress_interval_cycles = 1;
+        CodecOptions options() const {
+            CodecOptions o;
+            o.name = name;
+            o.do_opportunistic = do_update == "opportunistic" || placement == "hybrid";
+            o.do_ref_bits = do_ref_bits;
+            o.pe_max_planes = pe_max_planes;
+            return o;
+        }
+        bool compressing() const { return name != "raw"; }
     } codec;
     struct Caches {
         CacheConfig depth{32, 4, 2, 64}, hiz{16, 4, 1, 64}, tile_table{4, 4, 1, 64};

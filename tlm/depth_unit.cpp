@@ -6,6 +6,7 @@
 #include "rtl_models/codec.h"
 #include "rtl_models/depth_test_core.h"
 #include "rtl_models/tile_table.h"
+#include "tlm/codec_unit.h"
 #include "tlm/line_access.h"
 #include "tlm/trace.h"
 
@@ -25,11 +26,19 @@ DepthUnit::DepthUnit(sc_module_name name, const Config& cfg, const MemoryMap& ma
     feedback_ = cfg.hiz.algorithm == "instant_feedback" || cfg.hiz.algorithm == "feedback";
     feedback_latency_ = cfg.hiz.algorithm == "feedback" ? sc_time(cfg.hiz.feedback_latency_ns, SC_NS) : SC_ZERO_TIME;
     if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
+    opportunistic_ = cfg.codec.options().do_opportunistic;
+    headers_shared_ = cfg.codec.compressing();
 }
 
 sc_time DepthUnit::line_access(tlm_utils::simple_initiator_socket<DepthUnit>& port, tlm::tlm_command cmd,
                                uint64_t addr, uint8_t* data, const sc_time& at) {
     return stochz::line_access(port, gp_, cmd, addr, data, at, timed_, name());
+}
+
+void DepthUnit::attach_codec(CodecUnit* codec) {
+    codec_ = codec;
+    if (codec_->needs_functions()) fns_ = std::make_unique<TileFunctions>();
+    before_.resize(words_.size());
 }
 
 void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
@@ -58,6 +67,10 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
     uint32_t hword;
     std::memcpy(&hword, hbuf + (ha - hline), 4);
     TileHeader header = TileHeader::unpack(hword);
+    const TileHeader old_header = header;
+    // A tile the pre-cache codec holds compressed is loaded and stored whole.
+    const bool compressed = codec_ && !header.clear && header.mode != kCodecModeRaw;
+    if (codec_) codec_->begin_tile(t.tile_index);
 
     // Which lines the triangle covers, and which of those must be read.
     const bool skip_compare = t.decision == CoarseDecision::Pass;
@@ -67,14 +80,24 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
         uint32_t bits = uint32_t(cov.mask.w[l / 4] >> ((l % 4) * 16)) & 0xffffu;
         touched[l] = bits != 0;
         bool full_line = bits == 0xffffu;
-        need_read[l] = touched[l] && !header.clear && !(skip_compare && s.state.depth_write && full_line);
+        need_read[l] = touched[l] && !header.clear && !compressed && !(skip_compare && s.state.depth_write && full_line);
     }
     const uint64_t base = map_.tile_addr(t.tile_index);
     sc_time data_ready = at;
     const bool header_was_clear = header.clear;
+    CodecUnit::Tile ct;
+    ct.words = words_.data();
+    ct.fns = fns_.get();
     if (header.clear) {
         ++tiles_cleared_;
         std::fill(words_.begin(), words_.end(), clear_word(format_));
+        if (fns_) {
+            fns_->fns.clear();
+            std::memset(fns_->index, kClearIndex, n);
+        }
+    } else if (compressed) {
+        ++tiles_loaded_;
+        data_ready = codec_->load(t.tile_index, header, ct, at);
     } else {
         for (uint32_t l = 0; l < lines; ++l) {
             if (!need_read[l]) continue;
@@ -85,6 +108,7 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
         }
     }
 
+    if (fns_) std::memcpy(before_.data(), words_.data(), size_t(n) * 4);
     DepthTestResult r = depth_test_tile(s, cov, pattern_, geo_, format_, skip_compare, words_.data());
     tested_ += r.tested;
     passed_ += r.passed;
@@ -97,9 +121,42 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
         compute_free_ = compute_done;
     }
     sc_time done = compute_done;
-    // Write back: every line of a tile leaving the cleared state, else the
-    // lines that had a sample written.
-    if (header.clear || r.written) {
+    const bool overwritten = uint32_t(r.written) == n;  // every sample of the tile is new
+    // Pre-cache: compressed, cleared and wholly overwritten tiles are
+    // (re)compressed; a RAW tile partly written stays RAW (Paper I §3).
+    const bool via_codec = codec_ && r.written && (header.clear || compressed || overwritten);
+    if (via_codec) {
+        if (!header.clear && !compressed) ++raw_full_overwrites_;
+        if (fns_) {
+            // Merge: the triangle's depth function joins the tile's functions
+            // and owns every sample it wrote.
+            if (!header.clear && !compressed) fns_->fns.clear();  // overwritten: nothing old survives
+            if (fns_->fns.size() >= kClearIndex - 1) {            // cannot index more: forget them all
+                fns_->fns.clear();
+                for (uint32_t i = 0; i < n; ++i)
+                    if (fns_->index[i] != kClearIndex) fns_->index[i] = kNoFunction;
+            }
+            fns_->fns.push_back(stored_function(s, geo_, cov.tile_x, cov.tile_y));
+            const uint8_t k = uint8_t(fns_->fns.size() - 1);
+            for (uint32_t i = 0; i < n; ++i)
+                if (words_[i] != before_[i] || overwritten) fns_->index[i] = k;
+        }
+        RefHint hint;
+        if (opportunistic_) {
+            hint.prev_valid = compressed && ct.refs_valid;
+            hint.prev_lo = ct.ref_lo;
+            hint.prev_hi = ct.ref_hi;
+            hint.tri_valid = true;
+            hint.tri_lo = cov.zmin_key;
+            hint.tri_hi = cov.zmax_key;
+            hint.tri_covers_tile = overwritten;
+        }
+        ++tiles_stored_;
+        done = max_t(done, codec_->store(t.tile_index, header, ct, opportunistic_ ? &hint : nullptr, compute_done, header));
+    } else if (header.clear || r.written) {
+        // Write back: every line of a tile leaving the cleared state, else the
+        // lines that had a sample written.
+        if (codec_ && r.written) ++raw_partial_updates_;
         for (uint32_t l = 0; l < lines; ++l) {
             if (!header.clear) {
                 if (!((r.line_written[l >> 6] >> (l & 63)) & 1u)) continue;
@@ -110,50 +167,61 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
                                     reinterpret_cast<uint8_t*>(&words_[l * kSamplesPerLine]), compute_done);
             done = max_t(done, c);
         }
+        if (header.clear) {
+            header.clear = false;
+            header.mode = kCodecModeRaw;
+            header.lines = 0;
+        }
     }
-    if (header.clear) {
-        header.clear = false;
-        header.mode = kCodecModeRaw;
-        header.lines = 0;
+    if (header != old_header) {
+        // With a compressing codec the codec writes headers too (post-cache
+        // evictions, hybrid): the line may have changed since it was read, so
+        // the write is a fresh read-modify-write of it.
+        if (headers_shared_) done = line_access(to_tile_table, tlm::TLM_READ_COMMAND, hline, hbuf, done);
         uint32_t w = header.pack();
         std::memcpy(hbuf + (ha - hline), &w, 4);
         ++header_writes_;
-        sc_time c = line_access(to_tile_table, tlm::TLM_WRITE_COMMAND, hline, hbuf, compute_done);
+        sc_time c = line_access(to_tile_table, tlm::TLM_WRITE_COMMAND, hline, hbuf, done);
         done = max_t(done, c);
     }
-    if (feedback_ && r.written) {
-        // The tile's exact bounds after this triangle: the lines this tile
-        // access did not hold are read with debug transport (the depth unit
-        // knows the whole tile, as Paper IV's tile cache does; no traffic).
-        uint32_t lo = UINT32_MAX, hi = 0;
-        uint8_t line_buf[kLineBytes];
-        for (uint32_t l = 0; l < lines; ++l) {
-            const uint32_t* w = &words_[l * kSamplesPerLine];
-            bool held = header_was_clear || touched[l];
-            if (!held) {
-                prepare_line(gp_, tlm::TLM_READ_COMMAND, base + l * kLineBytes, line_buf);
-                to_depth_cache->transport_dbg(gp_);
-                w = reinterpret_cast<const uint32_t*>(line_buf);
-            }
-            for (uint32_t i = 0; i < kSamplesPerLine; ++i) {
-                uint32_t k = depth_key(format_, w[i]);
-                lo = std::min(lo, k);
-                hi = std::max(hi, k);
-            }
-        }
-        FeedbackTxn fb;
-        fb.msg = FeedbackMessage{t.tile_index, lo, hi, t.triangle_id};
-        sc_time d = timed_ ? done + feedback_latency_ - now : SC_ZERO_TIME;
-        feedback_out.send(fb, d);
-        ++feedback_sent_;
-    }
+    if (codec_) codec_->end_tile();
+    if (feedback_ && r.written) send_feedback(t, header_was_clear || compressed || via_codec, touched, done, now);
     if (timed_) {
         scoreboard_[t.tile_index] = done;
         pipe_.retire(done);
     }
     if (timing_log_) timing_log_->push_back({t.tile_index, t.triangle_id, issue, done});
-    if (trace_ >= 0) TraceRecorder::active()->complete(trace_, header.clear ? "tile (first touch)" : "tile", issue, done, t.tile_index);
+    if (trace_ >= 0) TraceRecorder::active()->complete(trace_, header_was_clear ? "tile (first touch)" : "tile", issue, done, t.tile_index);
     delay = timed_ ? accepted - now : SC_ZERO_TIME;
+}
+
+void DepthUnit::send_feedback(const TileTxn& t, bool whole, const uint8_t* held, const sc_time& done, const sc_time& now) {
+    // The tile's exact bounds after this triangle: the lines this tile
+    // access did not hold are read with debug transport (the depth unit
+    // knows the whole tile, as Paper IV's tile cache does; no traffic).
+    const uint32_t lines = uint32_t(geo_.samples_per_tile()) * 4 / kLineBytes;
+    constexpr uint32_t kSamplesPerLine = kLineBytes / 4;
+    const uint64_t base = map_.tile_addr(t.tile_index);
+    uint32_t lo = UINT32_MAX, hi = 0;
+    uint8_t line_buf[kLineBytes];
+    for (uint32_t l = 0; l < lines; ++l) {
+        const uint32_t* w = &words_[l * kSamplesPerLine];
+        if (!whole && !held[l]) {
+            prepare_line(gp_, tlm::TLM_READ_COMMAND, base + l * kLineBytes, line_buf);
+            to_depth_cache->transport_dbg(gp_);
+            w = reinterpret_cast<const uint32_t*>(line_buf);
+        }
+        for (uint32_t i = 0; i < kSamplesPerLine; ++i) {
+            uint32_t k = depth_key(format_, w[i]);
+            lo = std::min(lo, k);
+            hi = std::max(hi, k);
+        }
+    }
+    FeedbackTxn fb;
+    fb.msg = FeedbackMessage{t.tile_index, lo, hi, t.triangle_id};
+    sc_time d = timed_ ? done + feedback_latency_ - now : SC_ZERO_TIME;
+    feedback_out.send(fb, d);
+    ++feedback_sent_;
 }
 
 void DepthUnit::report(nlohmann::json& st) const {
@@ -169,6 +237,12 @@ void DepthUnit::report(nlohmann::json& st) const {
     st["ztest.header_writes"] = header_writes_;
     st["ztest.interlock_stalls"] = interlock_stalls_;
     st["ztest.feedback_sent"] = feedback_sent_;
+    if (codec_) {
+        st["ztest.tiles_loaded_compressed"] = tiles_loaded_;
+        st["ztest.tiles_stored_via_codec"] = tiles_stored_;
+        st["ztest.raw_tiles_updated_per_line"] = raw_partial_updates_;
+        st["ztest.raw_tiles_overwritten"] = raw_full_overwrites_;
+    }
 }
 
 }  // namespace stochz

@@ -12,7 +12,12 @@
 // triangle covers; a line that is fully covered by a tile HiZ proved to pass
 // is written without being read. A cleared tile (tile-table clear bit) is
 // never read: its lines are created with the clear value.
+//
+// With a pre-cache codec (attach_codec; tlm/codec_unit.h) compressed tiles are
+// loaded whole through the codec, tested, merged and stored again; RAW tiles
+// keep the per-line path above until a triangle overwrites all of them.
 #pragma once
+#include <memory>
 #include <unordered_map>
 #include <vector>
 
@@ -21,6 +26,7 @@
 #include <tlm>
 #include <tlm_utils/simple_initiator_socket.h>
 
+#include "rtl_models/codec.h"
 #include "tlm/config.h"
 #include "tlm/memory_map.h"
 #include "tlm/payloads.h"
@@ -28,6 +34,8 @@
 #include "tlm/timing.h"
 
 namespace stochz {
+
+class CodecUnit;
 
 class DepthUnit : public sc_core::sc_module {
 public:
@@ -47,11 +55,15 @@ public:
     // For testbenches: issue and completion time of every tile, in order.
     struct TileTiming { uint32_t tile_index, triangle_id; sc_time issue, done; };
     void record_timing(std::vector<TileTiming>* log) { timing_log_ = log; }
+    // Pre-cache or hybrid placement: compressed tiles go through `codec`.
+    void attach_codec(CodecUnit* codec);
 
 private:
     void on_tile(TileTxn& t, sc_time& delay);
     sc_time line_access(tlm_utils::simple_initiator_socket<DepthUnit>& port, tlm::tlm_command cmd,
                         uint64_t addr, uint8_t* data, const sc_time& at);
+    // The exact [lo, hi] keys of the tile after this access, for feedback.
+    void send_feedback(const TileTxn& t, bool whole, const uint8_t* held, const sc_time& done, const sc_time& now);
 
     const SamplePattern& pattern_;
     TileGeometry geo_;
@@ -73,6 +85,12 @@ private:
     uint64_t tiles_ = 0, tested_ = 0, passed_ = 0, written_ = 0;
     uint64_t lines_read_ = 0, lines_written_ = 0, lines_write_only_ = 0, tiles_cleared_ = 0;
     uint64_t header_reads_ = 0, header_writes_ = 0, interlock_stalls_ = 0;
+    // Pre-cache codec.
+    CodecUnit* codec_ = nullptr;
+    std::unique_ptr<TileFunctions> fns_;
+    std::vector<uint32_t> before_;
+    bool opportunistic_ = false, headers_shared_ = false;
+    uint64_t tiles_loaded_ = 0, tiles_stored_ = 0, raw_partial_updates_ = 0, raw_full_overwrites_ = 0;
 };
 
 }  // namespace stochz

@@ -72,6 +72,13 @@ uint64_t hiz_bytes_per_tile(const Config& cfg, const TileGeometry& g) {
            zmask_entry_bytes(int(cfg.hiz.zmask_samples), int(cfg.hiz.zmask_layers));
 }
 
+// The depth cache of a placement: post-cache allocates whole uncompressed tiles.
+CacheConfig depth_cache_config(const Config& cfg, const TileGeometry& g) {
+    CacheConfig c = cfg.cache.depth;
+    if (cfg.codec.compressing() && cfg.codec.placement == "post") c.line_bytes = uint32_t(g.tile_bytes());
+    return c;
+}
+
 std::unique_ptr<Memory> make_memory(const Config& cfg, const MemoryMap& map) {
     if (cfg.memory.model == "fixed")
         return std::make_unique<Memory>("memory", map.end, sc_time(cfg.memory.latency_ns, SC_NS));
@@ -107,8 +114,9 @@ struct Top : sc_module {
           memory_ptr(make_memory(cfg, map)), memory(*memory_ptr),
           bus("bus", map, cfg.memory.transaction_bytes, cfg.memory.bytes_per_cycle, cfg.memory.clock_mhz,
               cfg.timed()),
-          codec("codec", cfg.codec),
-          depth_cache("depth_cache", cfg.cache.depth, cfg.timing.clock_mhz, cfg.timed(), cfg.memory.transaction_bytes),
+          codec("codec", cfg, map, pattern, geo, &globals),
+          depth_cache("depth_cache", depth_cache_config(cfg, g), cfg.timing.clock_mhz, cfg.timed(),
+                      cfg.memory.transaction_bytes),
           hiz_cache("hiz_cache", cfg.cache.hiz, cfg.timing.clock_mhz, cfg.timed(), cfg.memory.transaction_bytes),
           tile_table_cache("tile_table_cache", cfg.cache.tile_table, cfg.timing.clock_mhz, cfg.timed(),
                            cfg.memory.transaction_bytes),
@@ -121,15 +129,26 @@ struct Top : sc_module {
         hiz.to_cache.bind(hiz_cache.target);
         depth_unit.to_depth_cache.bind(depth_cache.target);
         depth_unit.to_tile_table.bind(tile_table_cache.target);
-        depth_cache.to_memory.bind(codec.from_cache);
-        codec.to_memory.bind(bus.clients);
+        // The codec's placement (tlm/codec_unit.h): below the depth cache
+        // (none, post) or between the depth unit and the cache (pre, hybrid).
+        if (codec.pre_cache()) {
+            codec.to_memory.bind(depth_cache.target);
+            depth_cache.to_memory.bind(bus.clients);
+            codec.attach_depth_cache(&depth_cache);
+            depth_unit.attach_codec(&codec);
+        } else {
+            depth_cache.to_memory.bind(codec.from_cache);
+            codec.to_memory.bind(bus.clients);
+            if (codec.placement_kind() == CodecUnit::Placement::Post) depth_cache.set_whole_line_memory(true);
+        }
+        if (cfg.codec.compressing()) codec.to_tile_table.bind(tile_table_cache.target);
         hiz_cache.to_memory.bind(bus.clients);
         tile_table_cache.to_memory.bind(bus.clients);
         bus.to_memory.bind(memory.target);
         fast_clear(cfg);
         // ORACLE's view of the depth buffer and tile table as they are now (debug access).
         hiz.set_oracle(&pattern, &geo,
-                       [this](uint64_t addr, uint8_t* line) { debug_read(depth_cache, addr, line); },
+                       [this](uint64_t addr, uint8_t* line) { depth_debug_read(addr, line); },
                        [this](uint32_t tile) {
                            uint8_t line[64];
                            uint64_t a = map.header_addr(tile), l = a - a % 64;
@@ -145,6 +164,15 @@ struct Top : sc_module {
             end = max_t(end, tile_table_cache.flush(t));
             return end;
         };
+    }
+
+    // A depth line as the depth unit sees it (pre-cache: decoded from the compressed cache).
+    void depth_debug_read(uint64_t addr, uint8_t* line) {
+        if (!codec.pre_cache()) return debug_read(depth_cache, addr, line);
+        const uint32_t tile = uint32_t((addr - map.depth_base) / map.tile_bytes);
+        std::vector<uint32_t> w(size_t(geo.samples_per_tile()));
+        codec.debug_tile(tile, w.data());
+        std::memcpy(line, reinterpret_cast<const uint8_t*>(w.data()) + (addr - map.tile_addr(tile)), kLineBytes);
     }
 
     static void debug_read(CacheBlock& cache, uint64_t addr, uint8_t* line) {
@@ -219,8 +247,7 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
             if (h.clear) {
                 ++tiles_clear;
                 std::fill(words.begin(), words.end(), clearw);
-            } else if (h.mode != kCodecModeRaw || !raw_load(mem + top->map.tile_addr(ti), h.lines, words.data(),
-                                                             uint32_t(n))) {
+            } else if (!top->codec.decode(uint32_t(ti), h, mem + top->map.tile_addr(ti), words.data())) {
                 ++bad_headers;
                 std::fill(words.begin(), words.end(), clearw);
             }
@@ -262,6 +289,10 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     for (size_t i = 0; i < top->hiz.culls_per_tile().size(); ++i)
         r.hiz_culls_per_tile[i % size_t(geo.screen_tiles())] += top->hiz.culls_per_tile()[i];
     r.tile_geometry = geo;
+    top->codec.survey(mem);
+    r.tile_modes = top->codec.tile_modes();
+    r.tile_stored_bytes = top->codec.tile_stored_bytes();
+    for (int m = 0; m < 16; ++m) r.mode_names.push_back(top->codec.codec().mode_name(uint8_t(m)));
     Fnv1a64 h;
     h.update(r.depth.data(), r.depth.size() * 4);
     r.hash = h.hex();

@@ -40,6 +40,11 @@ struct FrameResult {
     std::vector<uint32_t> hiz_culls_per_tile;   // per screen tile, summed over sample groups
     std::vector<CoarseEntry> coarse;            // final coarse buffer, by tile index
     TileGeometry tile_geometry;
+    // Per tile at the end of the frame (tile index order): codec mode (0xff =
+    // clear) and bytes stored in memory; mode_names[m] for modes 0-15.
+    std::vector<uint8_t> tile_modes;
+    std::vector<uint32_t> tile_stored_bytes;
+    std::vector<std::string> mode_names;
     nlohmann::json stats;                       // nested, every stats.json key
     std::string hash;
     std::string trace_json;                     // with RunOptions::trace_max_events

@@ -16,11 +16,13 @@ TEST(TileTable, HeaderBitLayout) {
     EXPECT_EQ(h.pack(), 1u);  // a new header is cleared, RAW, full size
     h.clear = false; h.mode = 5; h.lines = 19;
     EXPECT_EQ(h.pack(), (5u << 1) | (19u << 5));
-    for (uint32_t w = 0; w < (1u << 10); ++w) {
+    h.mode = 15; h.lines = 255;  // a 256-line tile compressed to 255 lines still fits
+    EXPECT_EQ(h.pack(), 0x1ffeu);
+    for (uint32_t w = 0; w < (1u << 13); ++w) {
         EXPECT_EQ(TileHeader::unpack(w).pack(), w);
         EXPECT_TRUE(TileHeader::valid_word(w));
     }
-    EXPECT_FALSE(TileHeader::valid_word(1u << 10));
+    EXPECT_FALSE(TileHeader::valid_word(1u << 13));
 }
 
 TEST(RawCodec, RoundTripAndRejectsWhatItCannotDecode) {
