@@ -40,9 +40,10 @@ static CodecUnit::Placement parse_placement(const Config::Codec& c) {
 }
 
 CodecUnit::CodecUnit(sc_module_name name, const Config& cfg, const MemoryMap& map, const SamplePattern& pattern,
-                     const TileGeometry& geo, const DepthGlobals* globals)
+                     const TileGeometry& geo, const DepthGlobals* globals, std::unique_ptr<TileCodec> codec)
     : sc_module(name), from_cache("from_cache"), to_memory("to_memory"), to_tile_table("to_tile_table"),
-      cfg_(cfg.codec), placement_(parse_placement(cfg.codec)), codec_(make_codec(cfg.codec.options())), map_(map),
+      cfg_(cfg.codec), placement_(parse_placement(cfg.codec)),
+      codec_(codec ? std::move(codec) : make_codec(cfg.codec.options())), map_(map),
       pattern_(pattern), geo_(geo), globals_(globals), format_(cfg.depth.format), timed_(cfg.timed()),
       c_lat_(cycles(cfg.codec.compress_cycles, cfg.timing.clock_mhz)),
       c_int_(cycles(cfg.codec.compress_interval_cycles, cfg.timing.clock_mhz)),

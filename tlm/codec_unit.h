@@ -54,8 +54,9 @@ public:
     tlm_utils::simple_initiator_socket<CodecUnit> to_memory;              // none/post: the bus; pre/hybrid: the depth cache
     tlm_utils::simple_initiator_socket_optional<CodecUnit> to_tile_table; // headers (compressing codecs)
 
+    // `codec`: a codec to use instead of make_codec(cfg.codec) (testbenches).
     CodecUnit(sc_core::sc_module_name name, const Config& cfg, const MemoryMap& map, const SamplePattern& pattern,
-              const TileGeometry& geo, const DepthGlobals* globals);
+              const TileGeometry& geo, const DepthGlobals* globals, std::unique_ptr<TileCodec> codec = nullptr);
     TileCodec& codec() { return *codec_; }
     Placement placement_kind() const { return placement_; }
     // "none" for RAW: nothing is compressed anywhere.

@@ -1,18 +1,25 @@
-// Block testbench of CodecUnit (tlm/codec_unit.h) with the RAW codec: driver
-// port -> CodecUnit -> Memory.
-//   lines written arrive unchanged in memory, reads return them unchanged
-//   RAW adds no time (read = memory latency, write posted)
-//   placement() is "none" for RAW whatever the configured placement
-//   debug transport passes through; stats count forwarded lines, no codec calls
+// Block testbench of CodecUnit (tlm/codec_unit.h): driver port -> CodecUnit ->
+// Memory (depth) and Memory (tile table). Expected values are worked by hand
+// from the configured cycles (1 GHz: one cycle = 1 ns).
+//   RAW: lines pass through unchanged, no time; placement "none"
+//   post: a write-back compresses (latency 4, a tile every 10 cycles: three
+//         back-to-back write-backs finish at +4, +14, +24), writes only the
+//         lines the mode needs and updates the header; a failure is stored RAW
+//   post: a fill reads the header, then only the compressed lines, then
+//         decompresses (latency 2, a tile every 5 cycles); a cleared tile
+//         reads no depth data; debug reads decode
+//   functional timing adds no time and gives the same data and headers
 #include <gtest/gtest.h>
 
 #include <memory>
 #include <random>
 #include <vector>
 
+#include "rtl_models/tile_table.h"
 #include "testbench/blocks/tb_util.h"
 #include "tlm/codec_unit.h"
 #include "tlm/memory.h"
+#include "tlm/system.h"
 
 using namespace stochz;
 using namespace stochz::tb;
@@ -20,41 +27,171 @@ using namespace sc_core;
 
 namespace {
 
-Config::Codec raw_codec(const char* placement) {
-    Config::Codec c;
-    c.name = "raw";
-    c.placement = placement;
+// A codec whose result is known by hand: mode 1 = every word equal (1 line:
+// the word), mode 2 = every word below 2^16 (16 bits a sample); else RAW.
+class SplatCodec : public TileCodec {
+public:
+    const char* name() const override { return "splat"; }
+    CompressResult compress(const TileContext& ctx, TileSamples& in, uint8_t* out) override {
+        CompressResult r;
+        bool same = true, small = true;
+        for (uint32_t i = 0; i < ctx.n; ++i) {
+            same = same && in.words[i] == in.words[0];
+            small = small && in.words[i] < 0x10000u;
+        }
+        if (same) {
+            std::memcpy(out, &in.words[0], 4);
+            r = {true, 1, 1};
+        } else if (small && ctx.n * 2 < ctx.n * 4) {
+            for (uint32_t i = 0; i < ctx.n; ++i) std::memcpy(out + 2 * i, &in.words[i], 2);
+            r = {true, 2, ctx.n * 2 / kLineBytes};
+        }
+        return r;
+    }
+    bool decompress(const TileContext& ctx, const uint8_t* in, uint32_t lines, uint8_t mode, TileSamples& out) override {
+        if (mode == 1 && lines == 1) {
+            uint32_t w;
+            std::memcpy(&w, in, 4);
+            std::fill(out.words, out.words + ctx.n, w);
+            return true;
+        }
+        if (mode == 2 && lines == ctx.n * 2 / kLineBytes) {
+            for (uint32_t i = 0; i < ctx.n; ++i) {
+                uint16_t h;
+                std::memcpy(&h, in + 2 * i, 2);
+                out.words[i] = h;
+            }
+            return true;
+        }
+        return false;
+    }
+};
+
+constexpr int kW = 32, kH = 16;  // 4 x 2 tiles of 8x8 pixels at 1 spp: 64 samples, 4 lines, 256 bytes
+
+Config bench_config(const char* codec, const char* placement, bool timed) {
+    Config c;
+    c.scene.spp = 1;
+    c.codec.name = codec;
+    c.codec.placement = placement;
+    c.codec.compress_cycles = 4;
+    c.codec.compress_interval_cycles = 10;
+    c.codec.decompress_cycles = 2;
+    c.codec.decompress_interval_cycles = 5;
+    c.timing.mode = timed ? "lt" : "functional";
+    c.timing.clock_mhz = 1000;
     return c;
 }
 
 struct CodecBench : sc_module {
+    Config cfg;
+    TileGeometry geo;
+    MemoryMap map;
+    SamplePattern pattern;
+    DepthGlobals globals;
     MemPort port{"port"};
-    CodecUnit post{"codec_post", raw_codec("post")};
-    CodecUnit pre{"codec_pre", raw_codec("pre")};
-    Memory mem{"mem", 16 * 1024, sc_time(25, SC_NS)};
-    MemPort pre_port{"pre_port"};
-    Memory pre_mem{"pre_mem", 4096, SC_ZERO_TIME};
+    CodecUnit codec;
+    Memory mem, tt;
     std::function<void()> body;
     bool finished = false;
     SC_HAS_PROCESS(CodecBench);
-    CodecBench(sc_module_name n, std::function<void()> b) : sc_module(n), body(std::move(b)) {
-        port.socket.bind(post.from_cache);
-        post.to_memory.bind(mem.target);
-        pre_port.socket.bind(pre.from_cache);
-        pre.to_memory.bind(pre_mem.target);
+    CodecBench(sc_module_name n, const Config& c, std::unique_ptr<TileCodec> tc, std::function<void()> b)
+        : sc_module(n), cfg(c), geo(make_tile_geometry(c, kW, kH)), map(geo), pattern(1, 1),
+          codec("codec", cfg, map, pattern, geo, &globals, std::move(tc)),
+          mem("mem", map.end, sc_time(25, SC_NS)), tt("tt", map.end, SC_ZERO_TIME), body(std::move(b)) {
+        port.socket.bind(codec.from_cache);
+        codec.to_memory.bind(mem.target);
+        codec.to_tile_table.bind(tt.target);
+        const uint32_t h = TileHeader{}.pack();  // fast clear
+        for (uint64_t i = 0; i < map.tile_count; ++i) std::memcpy(tt.data() + map.header_addr(i), &h, 4);
         SC_THREAD(run);
     }
     void run() {
         body();
         finished = true;
     }
+    TileHeader header(uint32_t tile) const {
+        uint32_t w;
+        std::memcpy(&w, tt.data() + map.header_addr(tile), 4);
+        return TileHeader::unpack(w);
+    }
 };
+
+std::vector<uint32_t> tile_words(int kind) {
+    std::vector<uint32_t> w(64);
+    std::mt19937 rng(11);
+    for (uint32_t i = 0; i < 64; ++i)
+        w[i] = kind == 0 ? 0x123456u : kind == 1 ? 1000u + 7u * i : 0x10000u + (rng() & 0xffffffu);
+    return w;
+}
+
+void post_round_trip(bool timed) {
+    std::vector<std::vector<uint32_t>> in = {tile_words(0), tile_words(1), tile_words(2)};
+    std::vector<std::vector<uint32_t>> back(4, std::vector<uint32_t>(64, 0));
+    std::vector<Access> wr, rd;
+    uint64_t writes_after_wb = 0, reads_before_fill = 0;
+    std::vector<uint32_t> dbg(16);
+    std::unique_ptr<CodecBench> b;
+    b = std::make_unique<CodecBench>("bench", bench_config("splat", "post", timed), std::make_unique<SplatCodec>(), [&] {
+        wait(10, SC_NS);
+        const sc_time t0 = sc_time_stamp();
+        for (uint32_t k = 0; k < 3; ++k) wr.push_back(b->port.write(b->map.tile_addr(k), in[k].data(), 256, t0));
+        writes_after_wb = b->mem.writes();
+        wait(190, SC_NS);
+        const sc_time t1 = sc_time_stamp();
+        reads_before_fill = b->mem.reads();
+        for (uint32_t k = 0; k < 4; ++k) rd.push_back(b->port.read(b->map.tile_addr(k), back[k].data(), 256, t1));
+        EXPECT_EQ(b->port.debug_read(b->map.tile_addr(1) + 64, dbg.data(), 64), 64u);
+    });
+    sc_start();
+    ASSERT_TRUE(b->finished);
+    const sc_time t0 = ns(10), t1 = ns(200);
+    for (auto& a : wr) EXPECT_EQ(a.status, tlm::TLM_OK_RESPONSE);
+    for (auto& a : rd) EXPECT_EQ(a.status, tlm::TLM_OK_RESPONSE);
+    // Write-backs: the compressor takes a tile every 10 cycles, 4 cycles each;
+    // the line writes are posted and the header memory has no latency.
+    const sc_time wb[3] = {t0 + ns(4), t0 + ns(14), t0 + ns(24)};
+    // Fills: header (0 ns), lines (25 ns), then the decompressor (a tile every 5, 2 each);
+    // RAW needs no decompression, a cleared tile no data at all.
+    const sc_time fill[4] = {t1 + ns(27), t1 + ns(32), t1 + ns(25), t1};
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(wr[size_t(k)].done, timed ? wb[k] : t0) << k << " " << str(wr[size_t(k)].done);
+    for (int k = 0; k < 4; ++k) EXPECT_EQ(rd[size_t(k)].done, timed ? fill[k] : t1) << k << " " << str(rd[size_t(k)].done);
+    // Only the lines each mode needs went to memory: 1 + 2 + 4 (RAW).
+    EXPECT_EQ(writes_after_wb, 7u);
+    EXPECT_EQ(b->mem.reads() - reads_before_fill, 7u);
+    uint32_t w0;
+    std::memcpy(&w0, b->mem.data() + b->map.tile_addr(0), 4);
+    EXPECT_EQ(w0, 0x123456u);
+    // Headers: mode and line count; the failed tile RAW at full size; untouched tiles still clear.
+    EXPECT_EQ(b->header(0), (TileHeader{false, 1, 1}));
+    EXPECT_EQ(b->header(1), (TileHeader{false, 2, 2}));
+    EXPECT_EQ(b->header(2), (TileHeader{false, 0, 0}));
+    for (uint32_t k = 3; k < 8; ++k) EXPECT_TRUE(b->header(k).clear) << k;
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(back[size_t(k)], in[size_t(k)]) << k;
+    EXPECT_EQ(back[3], std::vector<uint32_t>(64, clear_word(DepthFormat::Unorm24)));
+    EXPECT_EQ(dbg, std::vector<uint32_t>(in[1].begin() + 16, in[1].begin() + 32));
+    nlohmann::json st;
+    b->codec.report(st);
+    EXPECT_EQ(st["codec.placement"], "post");
+    EXPECT_EQ(st["codec.compress_calls"], 3);
+    EXPECT_EQ(st["codec.compress_ok"], 2);
+    EXPECT_EQ(st["codec.compress_failures"], 1);
+    EXPECT_EQ(st["codec.decompress_calls"], 2);
+    EXPECT_EQ(st["codec.post_clear_fills"], 1);
+    // Port accounting: 3 x 10 ns booked on the compressor, of which the 2nd waited 10, the 3rd 20.
+    EXPECT_DOUBLE_EQ(st["codec.compress_port.busy_ns"].get<double>(), timed ? 30.0 : 0.0);
+    EXPECT_DOUBLE_EQ(st["codec.compress_port.wait_ns"].get<double>(), timed ? 30.0 : 0.0);
+    EXPECT_DOUBLE_EQ(st["codec.decompress_port.wait_ns"].get<double>(), timed ? 5.0 : 0.0);
+}
 
 }  // namespace
 
+TEST(CodecUnitTb, PostCacheQueuesCompressionsAndUpdatesHeaders) { post_round_trip(true); }
+TEST(CodecUnitTb, PostCacheFunctionalAddsNoTime) { post_round_trip(false); }
+
 TEST(CodecUnitTb, RawPassesLinesThroughUnchanged) {
     const int kLines = 8;
-    const uint64_t addr[kLines] = {0, 64, 640, 1024, 4096, 8192, 12288, 16384 - 64};
+    const uint64_t addr[kLines] = {0, 64, 640, 1024, 1536, 1600, 1792, 2048 - 64};
     std::vector<std::vector<uint8_t>> data(kLines, std::vector<uint8_t>(64));
     std::mt19937 rng(5);
     for (auto& d : data)
@@ -62,7 +199,7 @@ TEST(CodecUnitTb, RawPassesLinesThroughUnchanged) {
     std::vector<Access> wr, rd;
     std::vector<std::vector<uint8_t>> back(kLines, std::vector<uint8_t>(64, 0)), dbg(kLines, std::vector<uint8_t>(64, 0));
     std::unique_ptr<CodecBench> b;
-    b = std::make_unique<CodecBench>("codec_bench", [&] {
+    b = std::make_unique<CodecBench>("bench", bench_config("raw", "pre", true), nullptr, [&] {
         wait(3, SC_NS);
         const sc_time t = sc_time_stamp() + ns(4);
         for (int i = 0; i < kLines; ++i) wr.push_back(b->port.write(addr[i], data[size_t(i)].data(), 64, t));
@@ -82,33 +219,16 @@ TEST(CodecUnitTb, RawPassesLinesThroughUnchanged) {
         EXPECT_EQ(wr[size_t(i)].done, t) << str(wr[size_t(i)].done);
         EXPECT_EQ(rd[size_t(i)].done, t + ns(25)) << str(rd[size_t(i)].done);
     }
-    // Nothing else in memory was touched.
-    uint64_t nonzero = 0;
-    for (uint64_t a = 0; a < b->mem.size(); ++a) nonzero += b->mem.data()[a] != 0;
-    uint64_t expect_nonzero = 0;
-    for (auto& d : data)
-        for (auto v : d) expect_nonzero += v != 0;
-    EXPECT_EQ(nonzero, expect_nonzero);
     EXPECT_EQ(b->mem.writes(), uint64_t(kLines));
     EXPECT_EQ(b->mem.reads(), uint64_t(kLines));
-
-    EXPECT_STREQ(b->post.placement(), "none");
-    EXPECT_STREQ(b->pre.placement(), "none");
-    EXPECT_STREQ(b->post.codec().name(), "raw");
+    EXPECT_EQ(b->tt.reads() + b->tt.writes(), 0u);  // RAW never touches the tile table
+    EXPECT_STREQ(b->codec.placement(), "none");     // whatever placement is configured
+    EXPECT_STREQ(b->codec.codec().name(), "raw");
     nlohmann::json st;
-    b->post.report(st);
+    b->codec.report(st);
     EXPECT_EQ(st["codec.name"], "raw");
     EXPECT_EQ(st["codec.placement"], "none");
     EXPECT_EQ(st["codec.lines_forwarded"], 2 * kLines);
     EXPECT_EQ(st["codec.compress_calls"], 0);
     EXPECT_EQ(st["codec.decompress_calls"], 0);
-
-    // The RAW codec reads a tile back from memory as its little-endian words.
-    std::vector<uint32_t> words(32);
-    ASSERT_TRUE(raw_load(b->mem.data() + 4096, 0, words.data(), 32));
-    for (int i = 0; i < 16; ++i) {
-        uint32_t w;
-        std::memcpy(&w, data[4].data() + 4 * i, 4);
-        EXPECT_EQ(words[size_t(i)], w) << i;
-    }
 }

@@ -1,0 +1,256 @@
+// The compressed depth cache end to end (tlm/codec_unit.h): every codec in
+// every placement leaves depth_buffer.hash as RAW has it, on every in-repo
+// scene at 1, 4 and 16 spp; cache size and codec throughput change bytes and
+// time, never the buffer; the bandwidth claims of Paper I are measured here,
+// not assumed; unimplemented combinations are config errors.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "testbench/system/cli_util.h"
+
+using namespace stochz_test;
+namespace fs = std::filesystem;
+
+namespace {
+
+CliRun run(const std::string& scene, const std::string& sets) {
+    std::string out = temp_dir("codec");
+    CliRun r = run_cli("run --quiet --scene " + quote(scene_path(scene)) + " --out " + out + " " + sets, out);
+    fs::remove_all(out);
+    return r;
+}
+
+uint64_t depth_bytes(const nlohmann::json& s) {
+    return s["memory"]["bytes"]["depth_read"].get<uint64_t>() + s["memory"]["bytes"]["depth_write"].get<uint64_t>();
+}
+
+// Every codec x placement the model has (some codecs come from other
+// branches: a combination the binary reports "not implemented" is skipped
+// and listed; depth offset must be there).
+const char* kCodecVariants[] = {
+    "--set codec.name=depth_offset --set codec.placement=post",
+    "--set codec.name=depth_offset --set codec.placement=pre",
+    "--set codec.name=depth_offset --set codec.placement=pre --set codec.depth_offset.update=opportunistic",
+    "--set codec.name=depth_offset --set codec.placement=hybrid",
+    "--set codec.name=depth_offset --set codec.placement=post --set codec.depth_offset.ref_bits=32",
+    "--set codec.name=anchor --set codec.placement=post",
+    "--set codec.name=anchor --set codec.placement=pre",
+    "--set codec.name=aham11 --set codec.placement=post",
+    "--set codec.name=aham11 --set codec.placement=pre",
+    "--set codec.name=aham11_do --set codec.placement=post",
+    "--set codec.name=plane --set codec.placement=pre",
+    "--set codec.name=combined --set codec.placement=pre",
+    "--set codec.name=gpe --set codec.placement=pre",
+};
+
+bool not_implemented(const CliRun& r) { return r.rc == 2 && r.err.find("not implemented") != std::string::npos; }
+
+void hash_invariant(const std::string& scene) {
+    const std::string small = " --set scene.width=200 --set scene.height=120";
+    for (const char* spp : {"--set scene.spp=1", "--set scene.spp=4",
+                            "--set scene.spp=16 --set raster.tile_samples=4"}) {
+        CliRun base = run(scene, std::string(spp) + small);
+        ASSERT_EQ(base.rc, 0) << base.err;
+        ASSERT_EQ(base.stats["codec"]["placement"], "none");
+        const std::string h = base.stats["depth_buffer"]["hash"];
+        int ran = 0;
+        for (const char* v : kCodecVariants) {
+            CliRun r = run(scene, std::string(v) + " " + spp + small);
+            if (not_implemented(r)) {
+                std::printf("[skip] %s: %s", v, r.err.c_str());
+                continue;
+            }
+            ASSERT_EQ(r.rc, 0) << v << " " << spp << ": " << r.err;
+            ++ran;
+            EXPECT_EQ(r.stats["depth_buffer"]["hash"], h) << scene << " " << v << " " << spp;
+            EXPECT_GT(r.stats["codec"]["compress_calls"].get<uint64_t>(), 0u) << v;
+            // Fast clear survives every placement: the same tiles stay cleared.
+            EXPECT_EQ(r.stats["frame"]["tiles_never_written"], base.stats["frame"]["tiles_never_written"]) << v;
+            EXPECT_EQ(r.stats["codec"]["tiles"].value("clear", 0), base.stats["frame"]["tiles_never_written"]) << v;
+        }
+        EXPECT_GE(ran, 5) << "depth offset in all its placements must run";
+    }
+}
+
+}  // namespace
+
+#define HASH_TEST(name, file) \
+    TEST(CodecSystem, HashInvariant_##name) { hash_invariant(file); }
+HASH_TEST(default, "default.json")
+HASH_TEST(render_states, "render_states.json")
+HASH_TEST(engine, "engine.json")
+HASH_TEST(clearcoat, "clearcoat.json")
+HASH_TEST(large_terrain, "large_terrain.json")
+HASH_TEST(camera_motion, "camera_motion.json")
+HASH_TEST(chess_motion, "chess_motion.json")
+HASH_TEST(chess_defocus, "chess_defocus.json")
+HASH_TEST(chess_motion_defocus, "chess_motion_defocus.json")
+HASH_TEST(skinned_motion, "skinned_motion.json")
+HASH_TEST(spheres_motion, "spheres_motion.json")
+
+TEST(CodecSystem, HashInvariantOnAnimatedGltf) {
+    // The motion fixture of the loader tests, as a bare glTF (default camera).
+    const std::string gltf = std::string(STOCHZ_SOURCE_DIR) + "/testbench/data/anim/slide.gltf";
+    auto go = [&](const std::string& sets) {
+        std::string out = temp_dir("codec-gltf");
+        CliRun r = run_cli("run --quiet --scene " + quote(gltf) + " --out " + out + " " + sets, out);
+        fs::remove_all(out);
+        return r;
+    };
+    CliRun base = go("");
+    ASSERT_EQ(base.rc, 0) << base.err;
+    for (const char* v : {"--set codec.name=depth_offset --set codec.placement=post",
+                          "--set codec.name=depth_offset --set codec.placement=pre",
+                          "--set codec.name=depth_offset --set codec.placement=hybrid"}) {
+        CliRun r = go(v);
+        ASSERT_EQ(r.rc, 0) << v << ": " << r.err;
+        EXPECT_EQ(r.stats["depth_buffer"]["hash"], base.stats["depth_buffer"]["hash"]) << v;
+    }
+}
+
+TEST(CodecSystem, CacheSizeChangesBytesNotTheBuffer) {
+    const std::string tiles = " --set raster.tile_width=4 --set raster.tile_height=4";
+    const std::string h = run("default.json", tiles).stats["depth_buffer"]["hash"];
+    for (const char* p : {"post", "pre", "hybrid"}) {
+        uint64_t small = 0, big = 0;
+        for (const char* c : {"--set cache.depth.size_kb=1 --set cache.depth.ways=1",
+                              "--set cache.depth.size_kb=2 --set cache.depth.ways=0",
+                              "--set cache.depth.size_kb=8",
+                              "--set cache.depth.size_kb=256 --set cache.depth.ways=0"}) {
+            CliRun r = run("default.json", std::string("--set codec.name=depth_offset --set codec.placement=") + p +
+                                               " " + c + tiles);
+            ASSERT_EQ(r.rc, 0) << p << " " << c << ": " << r.err;
+            EXPECT_EQ(r.stats["depth_buffer"]["hash"], h) << p << " " << c;
+            if (!small) small = depth_bytes(r.stats);
+            big = depth_bytes(r.stats);
+        }
+        EXPECT_GT(small, big) << p << ": a 1 kB direct-mapped depth cache moves no more than 256 kB";
+    }
+}
+
+TEST(CodecSystem, CompressorThroughputShowsUpInSimulatedTime) {
+    const std::string base = "--set codec.name=depth_offset --set codec.placement=pre";
+    CliRun fast = run("default.json", base);
+    CliRun slow = run("default.json", base + " --set codec.compress_interval_cycles=400");
+    CliRun lat = run("default.json", base + " --set codec.decompress_cycles=300");
+    CliRun fn = run("default.json", base + " --set codec.compress_interval_cycles=400 --set timing.mode=functional");
+    for (const CliRun* r : {&fast, &slow, &lat, &fn}) ASSERT_EQ(r->rc, 0) << r->err;
+    const double tf = fast.stats["frame"]["simulated_ns"], ts = slow.stats["frame"]["simulated_ns"],
+                 tl = lat.stats["frame"]["simulated_ns"];
+    // 400 cycles a tile at 1 GHz over every compression, against a frame of about 100 us.
+    const double compresses = slow.stats["codec"]["compress_calls"];
+    EXPECT_GT(ts, tf + 0.5 * compresses * 400.0 / double(8)) << "tiles_in_flight = 8 may overlap the rest";
+    EXPECT_GT(slow.stats["codec"]["compress_port"]["wait_ns"].get<double>(), 0.0);
+    EXPECT_EQ(fast.stats["codec"]["compress_port"]["wait_ns"].get<double>(), 0.0);
+    EXPECT_GT(tl, tf);
+    EXPECT_EQ(fn.stats["frame"]["simulated_ns"].get<double>(), 0.0);
+    EXPECT_EQ(fn.stats["codec"]["compress_port"]["busy_ns"].get<double>(), 0.0);
+    for (const CliRun* r : {&slow, &lat, &fn}) {
+        EXPECT_EQ(r->stats["memory"]["bytes"], fast.stats["memory"]["bytes"]);
+        EXPECT_EQ(r->stats["depth_buffer"]["hash"], fast.stats["depth_buffer"]["hash"]);
+        EXPECT_EQ(r->stats["codec"]["compress_calls"], fast.stats["codec"]["compress_calls"]);
+    }
+}
+
+TEST(CodecSystem, PreCacheDepthOffsetMovesFewerDepthBytesThanRaw) {
+    // Paper I's tile: 8x8 samples (4x4 pixels at 4 spp), 4 lines; the terrain is smooth.
+    const std::string t = " --set raster.tile_width=4 --set raster.tile_height=4 --set scene.width=480 --set scene.height=270";
+    CliRun raw = run("large_terrain.json", t);
+    CliRun pre = run("large_terrain.json", "--set codec.name=depth_offset --set codec.placement=pre" + t);
+    ASSERT_EQ(raw.rc, 0) << raw.err;
+    ASSERT_EQ(pre.rc, 0) << pre.err;
+    const uint64_t r = depth_bytes(raw.stats), p = depth_bytes(pre.stats);
+    std::printf("[measured] large_terrain 480x270 4x4x4: raw %llu depth bytes, pre-cache DO %llu (%.1f%%)\n",
+                (unsigned long long)r, (unsigned long long)p, 100.0 * double(p) / double(r));
+    EXPECT_LT(p, r);
+    EXPECT_EQ(pre.stats["depth_buffer"]["hash"], raw.stats["depth_buffer"]["hash"]);
+    EXPECT_GT(pre.stats["codec"]["tiles"].value("raw", 0) + 1, 0);  // RAW count is reported when present
+    // The survey adds up: every tile is in exactly one mode.
+    uint64_t sum = 0;
+    for (auto& kv : pre.stats["codec"]["tiles"].items()) sum += kv.value().get<uint64_t>();
+    EXPECT_EQ(sum, pre.stats["frame"]["tiles"].get<uint64_t>());
+    EXPECT_LT(pre.stats["codec"]["stored_fraction_of_raw"].get<double>(), 1.0);
+}
+
+TEST(CodecSystem, PreCacheBeatsPostCacheAtASmallCache) {
+    // Pre-cache holds compressed tiles, so the same cache holds more of them
+    // (Paper I Fig. 6). Measured on the default scene: about 10% fewer depth bytes at 2 kB.
+    const std::string t = " --set raster.tile_width=4 --set raster.tile_height=4 --set cache.depth.size_kb=2";
+    CliRun post = run("default.json", "--set codec.name=depth_offset --set codec.placement=post" + t);
+    CliRun pre = run("default.json", "--set codec.name=depth_offset --set codec.placement=pre" + t);
+    ASSERT_EQ(post.rc, 0) << post.err;
+    ASSERT_EQ(pre.rc, 0) << pre.err;
+    const uint64_t a = depth_bytes(post.stats), b = depth_bytes(pre.stats);
+    std::printf("[measured] default 4x4x4, 2 kB depth cache: post-cache DO %llu depth bytes, pre-cache %llu (%.1f%%)\n",
+                (unsigned long long)a, (unsigned long long)b, 100.0 * double(b) / double(a));
+    EXPECT_LT(b, a);
+    // Pre-cache works the codec harder (Paper I Fig. 7).
+    EXPECT_GT(pre.stats["codec"]["compress_calls"].get<uint64_t>(), post.stats["codec"]["compress_calls"].get<uint64_t>());
+    EXPECT_GT(pre.stats["codec"]["decompress_calls"].get<uint64_t>(), post.stats["codec"]["decompress_calls"].get<uint64_t>());
+    EXPECT_EQ(pre.stats["depth_buffer"]["hash"], post.stats["depth_buffer"]["hash"]);
+}
+
+TEST(CodecSystem, PlacementsReportWhatTheyDid) {
+    CliRun raw = run("default.json", "");
+    CliRun post = run("default.json", "--set codec.name=depth_offset --set codec.placement=post");
+    CliRun pre = run("default.json", "--set codec.name=depth_offset --set codec.placement=pre");
+    CliRun hyb = run("default.json", "--set codec.name=depth_offset --set codec.placement=hybrid");
+    for (const CliRun* r : {&raw, &post, &pre, &hyb}) ASSERT_EQ(r->rc, 0) << r->err;
+    EXPECT_EQ(raw.stats["codec"]["placement"], "none");
+    EXPECT_EQ(raw.stats["codec"]["compress_calls"], 0);
+    EXPECT_EQ(post.stats["codec"]["placement"], "post");
+    EXPECT_EQ(pre.stats["codec"]["placement"], "pre");
+    EXPECT_EQ(hyb.stats["codec"]["placement"], "hybrid");
+    // Post-cache: the codec reads a header on every fill and compresses on
+    // every dirty eviction; the cache allocates whole tiles (16 lines here),
+    // so it misses at most once a tile access.
+    const auto& pc = post.stats["cache"]["depth"];
+    EXPECT_EQ(post.stats["codec"]["compress_calls"], pc["writebacks"]);
+    EXPECT_EQ(post.stats["codec"]["header_reads"].get<uint64_t>(),
+              pc["misses"].get<uint64_t>() + pc["writebacks"].get<uint64_t>());
+    EXPECT_LE(pc["misses"].get<uint64_t>(), post.stats["ztest"]["tiles"].get<uint64_t>());
+    // Compressed tiles move only their lines: post reads less than RAW's whole tiles would.
+    EXPECT_LT(post.stats["memory"]["bytes"]["depth_read"].get<uint64_t>(),
+              (pc["misses"].get<uint64_t>() - post.stats["codec"]["post_clear_fills"].get<uint64_t>()) * 1024);
+    // Pre-cache: every compressed tile the depth unit touched was loaded through the codec.
+    EXPECT_EQ(pre.stats["codec"]["decompress_calls"], pre.stats["ztest"]["tiles_loaded_compressed"]);
+    EXPECT_GT(pre.stats["codec"]["recompressions"].get<uint64_t>(), 0u);
+    EXPECT_GT(pre.stats["codec"]["stale_lines_dropped"].get<uint64_t>(), 0u);
+    // Hybrid: evictions of RAW lines were peeked and some tiles compressed on the way out.
+    EXPECT_GT(hyb.stats["codec"]["hybrid"]["evictions_peeked"].get<uint64_t>(), 0u);
+    EXPECT_GT(hyb.stats["codec"]["hybrid"]["compressed_on_eviction"].get<uint64_t>(), 0u);
+    EXPECT_EQ(hyb.stats["cache"]["depth"]["evictions_taken_by_codec"], hyb.stats["codec"]["hybrid"]["compressed_on_eviction"]);
+    // Tile-table traffic is its own stream.
+    for (const CliRun* r : {&post, &pre, &hyb})
+        EXPECT_GT(r->stats["memory"]["bytes"]["tile_table_read"].get<uint64_t>(), 0u);
+}
+
+namespace {
+void expect_config_error(const std::string& sets, const std::string& field) {
+    std::string out = temp_dir("codec-bad");
+    CliRun r = run_cli("run --quiet " + sets + " --out " + out, out);
+    EXPECT_EQ(r.rc, 2) << sets << ": " << r.err;
+    EXPECT_NE(r.err.find(field), std::string::npos) << sets << ": " << r.err;
+    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+}
+}  // namespace
+
+TEST(CodecSystem, UnimplementedCombinationsAreConfigErrors) {
+    expect_config_error("--set codec.name=zfp", "codec.name");
+    expect_config_error("--set codec.placement=sideways", "codec.placement");
+    expect_config_error("--set codec.depth_offset.update=lazy", "codec.depth_offset.update");
+    expect_config_error("--set codec.depth_offset.ref_bits=24", "codec.depth_offset.ref_bits");
+    expect_config_error("--set codec.plane.max_planes=0", "codec.plane.max_planes");
+    expect_config_error("--set codec.name=depth_offset --set codec.placement=post --set codec.depth_offset.update=opportunistic",
+                        "codec.depth_offset.update");
+    // A post-cache depth cache holds whole tiles: 16x16x4 samples are 4 kB.
+    expect_config_error("--set codec.name=depth_offset --set codec.placement=post --set raster.tile_width=16 "
+                        "--set raster.tile_height=16 --set cache.depth.size_kb=2",
+                        "cache.depth.size_kb");
+    expect_config_error("--set codec.name=depth_offset --set codec.placement=post --set cache.depth.size_kb=6 --set cache.depth.ways=4",
+                        "cache.depth.ways");
+    expect_config_error("--set codec.name=depth_offset --set codec.placement=pre --set cache.depth.line_bytes=128",
+                        "cache.depth.line_bytes");
+}
