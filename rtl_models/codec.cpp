@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+#include "codec_depth_offset.h"
+
 namespace stochz {
 
 uint32_t StoredFunction::word_at(const SampleSite& s, const TileContext& ctx) const {
@@ -39,6 +41,10 @@ bool RawCodec::decompress(const TileContext& ctx, const uint8_t* in, uint32_t li
 
 std::unique_ptr<TileCodec> make_codec(const CodecOptions& opt) {
     if (opt.name == "raw") return std::make_unique<RawCodec>();
+    if (opt.name == "depth_offset") {
+        if (opt.do_ref_bits != 16 && opt.do_ref_bits != 32) return nullptr;  // Paper I: 16; full precision: 32
+        return std::make_unique<DepthOffsetCodec>(opt.do_ref_bits, opt.do_opportunistic);
+    }
     return nullptr;
 }
 

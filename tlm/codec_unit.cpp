@@ -53,7 +53,8 @@ CodecUnit::CodecUnit(sc_module_name name, const Config& cfg, const MemoryMap& ma
     if (placement_ == Placement::Hybrid) {
         CodecOptions o = cfg.codec.options();
         o.do_opportunistic = false;
-        brute_ = make_codec(o);
+        brute_owned_ = make_codec(o);
+        brute_ = brute_owned_ ? brute_owned_.get() : codec_.get();  // a testbench's codec does both
     }
     from_cache.register_b_transport(this, &CodecUnit::b_transport);
     from_cache.register_transport_dbg(this, &CodecUnit::transport_dbg);

@@ -116,7 +116,8 @@ private:
 
     Config::Codec cfg_;
     Placement placement_;
-    std::unique_ptr<TileCodec> codec_, brute_;  // brute_: hybrid's post-cache depth offset
+    std::unique_ptr<TileCodec> codec_, brute_owned_;
+    TileCodec* brute_ = nullptr;  // hybrid's post-cache brute-force depth offset
     MemoryMap map_;
     const SamplePattern& pattern_;
     TileGeometry geo_;

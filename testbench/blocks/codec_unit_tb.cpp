@@ -17,6 +17,7 @@
 
 #include "rtl_models/tile_table.h"
 #include "testbench/blocks/tb_util.h"
+#include "tlm/cache_block.h"
 #include "tlm/codec_unit.h"
 #include "tlm/memory.h"
 #include "tlm/system.h"
@@ -231,4 +232,95 @@ TEST(CodecUnitTb, RawPassesLinesThroughUnchanged) {
     EXPECT_EQ(st["codec.lines_forwarded"], 2 * kLines);
     EXPECT_EQ(st["codec.compress_calls"], 0);
     EXPECT_EQ(st["codec.decompress_calls"], 0);
+}
+
+namespace {
+
+// Hybrid: driver (as the depth unit) -> depth cache (4 lines of 64 B, fully
+// associative, LRU) -> memory; the codec's eviction hook sits on the cache.
+struct HybridBench : sc_module {
+    Config cfg;
+    TileGeometry geo;
+    MemoryMap map;
+    SamplePattern pattern;
+    DepthGlobals globals;
+    MemPort port{"port"};
+    CacheBlock cache;
+    CodecUnit codec;
+    Memory mem, tt;
+    std::function<void()> body;
+    bool finished = false;
+    SC_HAS_PROCESS(HybridBench);
+    static CacheConfig tiny() { return CacheConfig{1, 0, 1, 64}; }  // 1 kB: 16 lines
+    HybridBench(sc_module_name n, std::function<void()> b)
+        : sc_module(n), cfg(bench_config("splat", "hybrid", true)), geo(make_tile_geometry(cfg, kW, kH)), map(geo),
+          pattern(1, 1), cache("cache", tiny(), 1000, true, 64),
+          codec("codec", cfg, map, pattern, geo, &globals, std::make_unique<SplatCodec>()),
+          mem("mem", map.end, sc_time(25, SC_NS)), tt("tt", map.end, SC_ZERO_TIME), body(std::move(b)) {
+        port.socket.bind(cache.target);
+        codec.to_memory.bind(cache.target);
+        cache.to_memory.bind(mem.target);
+        codec.to_tile_table.bind(tt.target);
+        codec.attach_depth_cache(&cache);
+        const uint32_t raw = TileHeader{false, 0, 0}.pack();  // every tile RAW (failed before)
+        for (uint64_t i = 0; i < map.tile_count; ++i) std::memcpy(tt.data() + map.header_addr(i), &raw, 4);
+        SC_THREAD(run);
+    }
+    void run() {
+        body();
+        finished = true;
+    }
+    TileHeader header(uint32_t tile) const {
+        uint32_t w;
+        std::memcpy(&w, tt.data() + map.header_addr(tile), 4);
+        return TileHeader::unpack(w);
+    }
+};
+
+}  // namespace
+
+TEST(CodecUnitTb, HybridCompressesAWhollyPresentRawTileOnEviction) {
+    // Tile 0: four RAW lines of one value, all in the cache. Tile 1: three of
+    // its four lines. Then 9 lines of tiles 2-4 push tile 0 out first (LRU), then tile 1.
+    std::vector<uint32_t> same(16, 0x4242u), other(16);
+    for (uint32_t i = 0; i < 16; ++i) other[i] = 0x7000u + i;
+    std::unique_ptr<HybridBench> b;
+    uint64_t writes_after_tile0 = 0;
+    TileHeader h0_after;
+    b = std::make_unique<HybridBench>("hybrid", [&] {
+        wait(1, SC_NS);
+        const MemoryMap& m = b->map;
+        for (uint32_t l = 0; l < 4; ++l) b->port.write(m.tile_addr(0) + 64 * l, same.data(), 64, sc_time_stamp());
+        for (uint32_t l = 0; l < 3; ++l) b->port.write(m.tile_addr(1) + 64 * l, other.data(), 64, sc_time_stamp());
+        for (uint32_t k = 0; k < 9; ++k)  // 7 + 9 = 16 lines: the cache is full, nothing evicted yet
+            b->port.write(m.tile_addr(2 + k / 4) + 64 * (k % 4), other.data(), 64, sc_time_stamp());
+        EXPECT_EQ(b->mem.writes(), 0u);
+        b->port.write(m.tile_addr(5), other.data(), 64, sc_time_stamp());  // evicts tile 0 line 0
+        writes_after_tile0 = b->mem.writes();
+        h0_after = b->header(0);
+        // Tile 0's dropped lines left 3 free slots; the 4th write evicts line 0 of tile 1.
+        for (uint32_t l = 1; l < 4; ++l) b->port.write(m.tile_addr(5) + 64 * l, other.data(), 64, sc_time_stamp());
+        EXPECT_EQ(b->mem.writes(), 1u);
+        b->port.write(m.tile_addr(6), other.data(), 64, sc_time_stamp());
+    });
+    sc_start();
+    ASSERT_TRUE(b->finished);
+    // Tile 0 left as one compressed line (SplatCodec mode 1) instead of four RAW lines.
+    EXPECT_EQ(writes_after_tile0, 1u);
+    EXPECT_EQ(h0_after, (TileHeader{false, 1, 1}));
+    uint32_t w;
+    std::memcpy(&w, b->mem.data() + b->map.tile_addr(0), 4);
+    EXPECT_EQ(w, 0x4242u);
+    // Its other three lines were dropped, not written back; tile 1 was not
+    // wholly present, so its line went back RAW as usual.
+    EXPECT_EQ(b->mem.writes(), 2u);
+    EXPECT_EQ(b->header(1), (TileHeader{false, 0, 0}));
+    EXPECT_EQ(0, std::memcmp(b->mem.data() + b->map.tile_addr(1), other.data(), 64));
+    nlohmann::json st;
+    b->codec.report(st);
+    EXPECT_EQ(st["codec.hybrid.evictions_peeked"], 2);
+    EXPECT_EQ(st["codec.hybrid.compressed_on_eviction"], 1);
+    EXPECT_EQ(st["codec.hybrid.tile_not_present"], 1);
+    EXPECT_EQ(b->cache.dropped(), 4u);
+    EXPECT_EQ(b->cache.writebacks(), 1u);
 }
