@@ -6,6 +6,7 @@
 #include "codec_anchor.h"
 #include "codec_composite.h"
 #include "codec_depth_offset.h"
+#include "codec_function.h"
 
 namespace stochz {
 
@@ -53,6 +54,18 @@ std::unique_ptr<TileCodec> make_codec(const CodecOptions& opt) {
     if (opt.name == "aham11_do") {
         if (opt.do_ref_bits != 16 && opt.do_ref_bits != 32) return nullptr;
         return make_aham11_do(opt.do_ref_bits, opt.do_opportunistic);
+    }
+    if (opt.name == "plane") return std::make_unique<PlaneCodec>(opt.pe_max_planes);
+    if (opt.name == "gpe") return std::make_unique<GpeCodec>();
+    if (opt.name == "combined") {
+        // Paper I's combined codec: plane encoding (up to pe_max_planes) for
+        // the 25% mode, depth offset for the 50% mode.
+        if (opt.do_ref_bits != 16 && opt.do_ref_bits != 32) return nullptr;
+        std::vector<CompositeMember> ms;
+        ms.push_back(CompositeMember::by_lines(std::make_unique<PlaneCodec>(opt.pe_max_planes), 31, 25));
+        ms.push_back(CompositeMember::by_lines(
+            std::make_unique<DepthOffsetCodec>(opt.do_ref_bits, opt.do_opportunistic), 31, 50));
+        return std::make_unique<CompositeCodec>("combined", std::move(ms));
     }
     return nullptr;
 }
