@@ -47,16 +47,17 @@ const char* kCodecVariants[] = {
 bool not_implemented(const CliRun& r) { return r.rc == 2 && r.err.find("not implemented") != std::string::npos; }
 
 void hash_invariant(const std::string& scene) {
-    const std::string small = " --set scene.width=200 --set scene.height=120";
-    for (const char* spp : {"--set scene.spp=1", "--set scene.spp=4",
-                            "--set scene.spp=16 --set raster.tile_samples=4"}) {
-        CliRun base = run(scene, std::string(spp) + small);
+    // A window of each scene, smaller at 16 spp (4x the samples), to keep the suite quick.
+    for (std::string spp : {"--set scene.spp=1 --set scene.width=200 --set scene.height=120",
+                            "--set scene.spp=4 --set scene.width=200 --set scene.height=120",
+                            "--set scene.spp=16 --set raster.tile_samples=4 --set scene.width=120 --set scene.height=64"}) {
+        CliRun base = run(scene, spp);
         ASSERT_EQ(base.rc, 0) << base.err;
         ASSERT_EQ(base.stats["codec"]["placement"], "none");
         const std::string h = base.stats["depth_buffer"]["hash"];
         int ran = 0;
         for (const char* v : kCodecVariants) {
-            CliRun r = run(scene, std::string(v) + " " + spp + small);
+            CliRun r = run(scene, std::string(v) + " " + spp);
             if (not_implemented(r)) {
                 std::printf("[skip] %s: %s", v, r.err.c_str());
                 continue;
@@ -69,7 +70,7 @@ void hash_invariant(const std::string& scene) {
             EXPECT_EQ(r.stats["frame"]["tiles_never_written"], base.stats["frame"]["tiles_never_written"]) << v;
             EXPECT_EQ(r.stats["codec"]["tiles"].value("clear", 0), base.stats["frame"]["tiles_never_written"]) << v;
         }
-        EXPECT_GE(ran, 5) << "depth offset in all its placements must run";
+        EXPECT_EQ(ran, int(sizeof(kCodecVariants) / sizeof(kCodecVariants[0]))) << "every codec is built in";
     }
 }
 
@@ -258,4 +259,11 @@ TEST(CodecSystem, UnimplementedCombinationsAreConfigErrors) {
                         "cache.depth.ways");
     expect_config_error("--set codec.name=depth_offset --set codec.placement=pre --set cache.depth.line_bytes=128",
                         "cache.depth.line_bytes");
+    expect_config_error("--set codec.name=anchor --set codec.placement=hybrid", "codec.placement");
+    // Function codecs take the rasterizer's functions: pre-cache only (see docs/ARCHITECTURE.md).
+    expect_config_error("--set codec.name=combined --set codec.placement=post", "codec.placement");
+    expect_config_error("--set codec.name=gpe --set codec.placement=post", "codec.placement");
+    expect_config_error("--set codec.name=plane --set codec.placement=pre --set raster.descriptor_origin=grid8 "
+                        "--set raster.tile_width=16 --set raster.tile_height=16 --set raster.tile_samples=1",
+                        "raster.descriptor_origin");
 }

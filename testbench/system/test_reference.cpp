@@ -180,3 +180,16 @@ TEST(SystemReference, default_spp16_tiles4x4x4_time_split) { run_case({"default"
 TEST(SystemReference, default_spp16_tiles8x8x4_lens_split) { run_case({"default", DepthFormat::Float32}, {"scene.spp=16", "raster.tile_samples=4", "raster.tile_split=lens"}); }
 TEST(SystemReference, default_spp4_tiles8x4x1) { run_case({"default", DepthFormat::Unorm16}, {"raster.tile_height=4", "raster.tile_samples=1"}); }
 TEST(SystemReference, default_spp2_tiles16x2_seed9) { run_case({"default", DepthFormat::Float32Complementary}, {"scene.spp=2", "raster.tile_width=16", "raster.tile_height=2", "scene.seed=9"}); }
+
+// The compressed depth cache (tlm/codec_unit.h): the buffer read back through
+// the tile table and the codec equals the reference, in every placement.
+TEST(SystemReference, default_depth_offset_post) { run_case({"default", DepthFormat::Unorm24}, {"codec.name=depth_offset", "codec.placement=post"}); }
+TEST(SystemReference, default_depth_offset_pre_tiny_cache) { run_case({"default", DepthFormat::Float32}, {"codec.name=depth_offset", "codec.placement=pre", "cache.depth.size_kb=1", "raster.tile_width=4", "raster.tile_height=4"}); }
+TEST(SystemReference, engine_depth_offset_hybrid) { run_case({"engine", DepthFormat::Unorm24}, {"codec.name=depth_offset", "codec.placement=hybrid", "raster.tile_width=4", "raster.tile_height=4", "cache.depth.size_kb=4"}); }
+TEST(SystemReference, render_states_combined_pre) { run_case({"render_states", DepthFormat::Unorm24}, {"codec.name=combined", "codec.placement=pre", "scene.spp=1"}); }
+TEST(SystemReference, large_terrain_aham11_post) { run_case({"large_terrain", DepthFormat::Unorm24}, {"codec.name=aham11", "codec.placement=post"}); }
+TEST(SystemReference, default_anchor_pre_feedback) { run_case({"default", DepthFormat::Float32Complementary}, {"codec.name=anchor", "codec.placement=pre", "hiz.algorithm=instant_feedback"}); }
+TEST(SystemReference, default_plane_pre_oracle) { run_case({"default", DepthFormat::Unorm24}, {"codec.name=plane", "codec.placement=pre", "hiz.algorithm=oracle", "scene.spp=1"}); }
+TEST(SystemReference, chess_motion_defocus_gpe_pre_16spp) { run_case({"chess_motion_defocus", DepthFormat::Unorm24}, {"codec.name=gpe", "codec.placement=pre", "scene.spp=16", "raster.tile_samples=4", "scene.width=320", "scene.height=180"}); }
+TEST(SystemReference, chess_motion_defocus_gpe_pre_grid8) { run_case({"chess_motion_defocus", DepthFormat::Unorm24}, {"codec.name=gpe", "codec.placement=pre", "raster.descriptor_origin=grid8", "raster.tile_width=4", "raster.tile_height=4", "scene.width=320", "scene.height=180"}); }
+TEST(SystemReference, chess_motion_aham11_do_post) { run_case({"chess_motion", DepthFormat::Unorm24}, {"codec.name=aham11_do", "codec.placement=post", "scene.width=480", "scene.height=270"}); }
