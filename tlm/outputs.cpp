@@ -45,6 +45,59 @@ void ramp(double t, uint8_t* rgb) {
     for (int c = 0; c < 3; ++c) rgb[c] = uint8_t(255.0 * (stops[i][c] * (1 - f) + stops[i + 1][c] * f));
 }
 
+// Categorical colours of codec modes (docs/ARCHITECTURE.md, colour key):
+// clear = the dimmed depth, RAW (mode 0) = red, modes 1-15 from this table.
+const uint8_t kModeColours[16][3] = {
+    {220, 40, 40},   {40, 90, 220},  {40, 170, 220}, {60, 200, 120}, {150, 220, 60}, {240, 210, 50},
+    {240, 140, 40},  {180, 90, 220}, {230, 100, 180}, {120, 120, 255}, {0, 140, 120}, {170, 130, 60},
+    {200, 200, 200}, {90, 60, 160},  {255, 180, 200}, {100, 255, 220}};
+
+// Codec images: stored bytes per screen tile (all its sample groups) as a
+// fraction of RAW on the false-colour ramp, and the mode of each tile (sample
+// group 0); cleared tiles show the dimmed depth. images/codec_key.json says
+// which colour is which mode and how many tiles each has.
+void write_codec_images(const fs::path& dir, const FrameResult& r, const std::vector<uint8_t>& depth_img) {
+    const TileGeometry& g = r.tile_geometry;
+    if (r.tile_modes.size() != size_t(g.tile_count())) return;
+    const int W = r.width, H = r.height, st = g.screen_tiles();
+    const double raw_bytes = double(g.tile_bytes()) * g.groups();
+    std::vector<uint8_t> bytes(depth_img.size()), modes(depth_img.size());
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const size_t p = size_t(y) * W + x;
+            const int s = (y / g.tile_h) * g.tiles_x() + x / g.tile_w;
+            uint64_t b = 0;
+            for (int k = 0; k < g.groups(); ++k) b += r.tile_stored_bytes[size_t(k) * st + s];
+            uint8_t* o = &bytes[p * 3];
+            if (b == 0) for (int c = 0; c < 3; ++c) o[c] = uint8_t(depth_img[p * 3 + c] / 3);
+            else ramp(double(b) / raw_bytes, o);
+            const uint8_t m = r.tile_modes[size_t(s)];
+            uint8_t* q = &modes[p * 3];
+            for (int c = 0; c < 3; ++c) q[c] = m == 0xff ? uint8_t(depth_img[p * 3 + c] / 3) : kModeColours[m & 15][c];
+        }
+    stbi_write_png((dir / "codec_bytes.png").string().c_str(), W, H, 3, bytes.data(), W * 3);
+    stbi_write_png((dir / "codec_mode.png").string().c_str(), W, H, 3, modes.data(), W * 3);
+    std::vector<uint64_t> count(16, 0);
+    uint64_t cleared = 0;
+    for (int s = 0; s < st; ++s) {
+        const uint8_t m = r.tile_modes[size_t(s)];
+        if (m == 0xff) ++cleared;
+        else ++count[m & 15];
+    }
+    json key;
+    key["codec_mode.png"] = json::array();
+    key["codec_mode.png"].push_back({{"mode", "clear"}, {"colour", "dimmed depth"}, {"tiles", cleared}});
+    for (int m = 0; m < 16; ++m)
+        if (count[size_t(m)])
+            key["codec_mode.png"].push_back({{"mode", m},
+                                             {"name", m < int(r.mode_names.size()) ? r.mode_names[size_t(m)] : ""},
+                                             {"colour", {kModeColours[m][0], kModeColours[m][1], kModeColours[m][2]}},
+                                             {"tiles", count[size_t(m)]}});
+    key["codec_bytes.png"] = "stored bytes of a screen tile (all sample groups) / RAW size on the depth ramp: "
+                             "dark blue 0, purple 0.25, red 0.5, orange 0.75, yellow 1 (RAW); cleared tiles show the dimmed depth";
+    write_text(dir / "codec_key.json", key.dump(2) + "\n");
+}
+
 void write_images(const fs::path& dir, const Config& cfg, const FrameResult& r) {
     fs::create_directories(dir);
     const int W = r.width, H = r.height, S = r.spp;
@@ -95,6 +148,7 @@ void write_images(const fs::path& dir, const Config& cfg, const FrameResult& r) 
             }
         }
     stbi_write_png((dir / "hiz_culled.png").string().c_str(), W, H, 3, cul.data(), W * 3);
+    write_codec_images(dir, r, img);
 }
 
 }  // namespace

@@ -267,3 +267,30 @@ TEST(CodecSystem, UnimplementedCombinationsAreConfigErrors) {
                         "--set raster.tile_width=16 --set raster.tile_height=16 --set raster.tile_samples=1",
                         "raster.descriptor_origin");
 }
+
+TEST(CodecSystem, PaperPresetsRunAndImagesShowTheModes) {
+    const std::string h = run("default.json", "").stats["depth_buffer"]["hash"];
+    for (const char* p : {"paper1_do_post", "paper1_do_pre", "paper1_do_opportunistic", "paper1_combined_pre",
+                          "paper1_hybrid", "paper2_aham11", "paper2_aham11_do", "paper3_gpe", "paper3_do"}) {
+        CliRun r = run("default.json", std::string("--preset ") + p);
+        ASSERT_EQ(r.rc, 0) << p << ": " << r.err;
+        EXPECT_EQ(r.stats["depth_buffer"]["hash"], h) << p;  // all at the default 4 spp
+        EXPECT_NE(r.stats["codec"]["placement"], "none") << p;
+        EXPECT_LT(r.stats["codec"]["stored_fraction_of_raw"].get<double>(), 1.0) << p;
+    }
+    CliRun g16 = run("default.json", "--preset paper3_gpe_16spp");
+    ASSERT_EQ(g16.rc, 0) << g16.err;
+    EXPECT_EQ(g16.stats["scene"]["spp"], 16);
+    // --images: the codec images and their key, which counts every screen tile once.
+    std::string out = temp_dir("codec-img");
+    CliRun r = run_cli("run --quiet --preset paper1_combined_pre --images --out " + out, out);
+    ASSERT_EQ(r.rc, 0) << r.err;
+    for (const char* f : {"codec_bytes.png", "codec_mode.png", "codec_key.json"})
+        EXPECT_TRUE(fs::exists(out + "/images/" + f)) << f;
+    auto key = nlohmann::json::parse(slurp(out + "/images/codec_key.json"));
+    uint64_t tiles = 0;
+    for (auto& e : key["codec_mode.png"]) tiles += e["tiles"].get<uint64_t>();
+    const int W = r.stats["scene"]["width"], H = r.stats["scene"]["height"];
+    EXPECT_EQ(tiles, uint64_t((W + 3) / 4) * uint64_t((H + 3) / 4));
+    fs::remove_all(out);
+}
