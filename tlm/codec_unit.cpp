@@ -225,7 +225,7 @@ void CodecUnit::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
     sc_time t = header_read(tile, at, h);
     Tile tl;
     tl.words = post_words_.data();
-    tl.fns = post_fns_.get();
+    tl.fns = post_functions() ? &resident(tile) : nullptr;
     const uint32_t n = uint32_t(geo_.samples_per_tile()), raw_lines = n * 4 / kLineBytes;
     if (gp.is_read()) {
         if (h.clear) {
@@ -240,6 +240,12 @@ void CodecUnit::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
         } else {
             t = load(tile, h, tl, t);
         }
+        if (tl.fns && (h.clear || h.mode == kCodecModeRaw)) {
+            // No functions known: cleared samples are cleared, RAW ones from no function.
+            tl.fns->fns.clear();
+            for (uint32_t i = 0; i < n; ++i)
+                tl.fns->index[i] = post_words_[i] == clear_word(format_) ? kClearIndex : kNoFunction;
+        }
         raw_store(post_words_.data(), n, gp.get_data_ptr());
     } else {
         raw_load(gp.get_data_ptr(), raw_lines, post_words_.data(), n);
@@ -249,6 +255,45 @@ void CodecUnit::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
     }
     gp.set_response_status(tlm::TLM_OK_RESPONSE);
     delay = timed_ ? t - now : SC_ZERO_TIME;
+}
+
+TileFunctions& CodecUnit::resident(uint32_t tile) {
+    auto& p = resident_[tile];
+    if (!p) {
+        p = std::make_unique<TileFunctions>();
+        std::memset(p->index, kNoFunction, sizeof(p->index));
+    }
+    return *p;
+}
+
+void CodecUnit::merge_function(uint32_t tile, const StoredFunction& f, const uint8_t* written) {
+    TileFunctions& t = resident(tile);
+    const uint32_t n = uint32_t(geo_.samples_per_tile());
+    if (t.fns.size() >= 32) {
+        // Keep the list short between write-backs: drop functions no sample uses.
+        uint8_t remap[256];
+        std::memset(remap, kNoFunction, sizeof(remap));
+        for (uint32_t i = 0; i < n; ++i)
+            if (t.index[i] < t.fns.size()) remap[t.index[i]] = 0;
+        std::vector<StoredFunction> kept;
+        for (size_t k = 0; k < t.fns.size(); ++k)
+            if (remap[k] == 0) {
+                remap[k] = uint8_t(kept.size());
+                kept.push_back(t.fns[k]);
+            }
+        for (uint32_t i = 0; i < n; ++i)
+            if (t.index[i] < t.fns.size()) t.index[i] = remap[t.index[i]];
+        t.fns.swap(kept);
+    }
+    if (t.fns.size() >= kClearIndex - 1) {  // cannot index more (not reached with the compaction above)
+        t.fns.clear();
+        for (uint32_t i = 0; i < n; ++i)
+            if (t.index[i] != kClearIndex) t.index[i] = kNoFunction;
+    }
+    t.fns.push_back(f);
+    const uint8_t k = uint8_t(t.fns.size() - 1);
+    for (uint32_t i = 0; i < n; ++i)
+        if (written[i]) t.index[i] = k;
 }
 
 bool CodecUnit::decode(uint32_t tile, const TileHeader& h, const uint8_t* lines, uint32_t* words) {

@@ -26,6 +26,7 @@
 // calls queue in simulated time whatever order they arrive in.
 #pragma once
 #include <memory>
+#include <unordered_map>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -86,6 +87,15 @@ public:
     void begin_tile(uint32_t tile) { busy_tile_ = int64_t(tile); }
     void end_tile() { busy_tile_ = -1; }
 
+    // Post-cache function codecs (Paper I: "we performed the compression
+    // pre-cache, but reserved enough cache lines to keep the tile data
+    // uncompressed in the cache"): the cache holds the tile's words, and the
+    // codec keeps the tile's functions beside them while it is cached; the
+    // depth unit merges each triangle's function here (written[i] != 0: the
+    // triangle wrote sample i) and the write-back compresses with them.
+    bool post_functions() const { return placement_ == Placement::Post && codec_->needs_functions(); }
+    void merge_function(uint32_t tile, const StoredFunction& f, const uint8_t* written);
+
     // Untimed decode of a tile from `lines` (its stored lines), for readback
     // and debug; false on a malformed tile.
     bool decode(uint32_t tile, const TileHeader& h, const uint8_t* lines, uint32_t* words);
@@ -135,6 +145,8 @@ private:
     std::vector<uint8_t> lines_, hybrid_lines_;   // staging for compressed lines
     std::vector<uint32_t> post_words_;
     std::unique_ptr<TileFunctions> post_fns_;
+    TileFunctions& resident(uint32_t tile);
+    std::unordered_map<uint32_t, std::unique_ptr<TileFunctions>> resident_;  // post-cache function codecs
     tlm::tlm_generic_payload gp_, hgp_;
     uint64_t compress_calls_ = 0, decompress_calls_ = 0, lines_forwarded_ = 0;
     uint64_t compress_ok_ = 0, compress_failures_ = 0, recompressions_ = 0, lines_out_ = 0, lines_in_ = 0;

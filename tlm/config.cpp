@@ -187,9 +187,6 @@ void check_codec_combination(const Config& c, const std::string& file) {
     if (k.do_update == "opportunistic" && k.placement == "post")
         throw input_error(file, "codec.depth_offset.update",
                           "opportunistic depth offset needs the triangle's HiZ bounds: placement pre or hybrid");
-    if (fn && k.placement == "post")
-        throw input_error(file, "codec.placement",
-                          "\"" + k.name + "\" stores the rasterizer's depth functions and runs pre-cache only (Paper I)");
     if (fn && c.raster.descriptor_origin == "grid8" && (c.raster.tile_width > 8 || c.raster.tile_height > 8))
         throw input_error(file, "raster.descriptor_origin",
                           "grid8 re-bases descriptors per 8x8 block: a function codec needs tiles of at most 8x8 pixels");
@@ -371,6 +368,9 @@ const std::vector<Preset>& presets() {
         {"paper1_combined_pre", "Paper I pre-cache combined codec: plane encoding (4 planes) at 25%, depth offset at 50%",
          json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
               {"codec", {{"name", "combined"}, {"placement", "pre"}, {"plane", {{"max_planes", 4}}}}}}},
+        {"paper1_combined_post", "Paper I post-cache combined codec: whole tiles cached uncompressed, functions kept beside them, compressed on eviction",
+         json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
+              {"codec", {{"name", "combined"}, {"placement", "post"}, {"plane", {{"max_planes", 4}}}}}}},
         {"paper1_hybrid", "Paper I hybrid: opportunistic depth offset pre-cache, brute force on eviction of a wholly cached RAW tile",
          json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
               {"codec", {{"name", "depth_offset"}, {"placement", "hybrid"}}}}},

@@ -41,6 +41,12 @@ void DepthUnit::attach_codec(CodecUnit* codec) {
     before_.resize(words_.size());
 }
 
+void DepthUnit::attach_post_function_codec(CodecUnit* codec) {
+    post_fn_codec_ = codec;
+    before_.resize(words_.size());
+    written_mask_.resize(words_.size());
+}
+
 void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
     const sc_time now = sc_time_stamp();
     const sc_time accepted = timed_ ? pipe_.accept(now + delay) : now;
@@ -108,7 +114,7 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
         }
     }
 
-    if (fns_) std::memcpy(before_.data(), words_.data(), size_t(n) * 4);
+    if (fns_ || post_fn_codec_) std::memcpy(before_.data(), words_.data(), size_t(n) * 4);
     DepthTestResult r = depth_test_tile(s, cov, pattern_, geo_, format_, skip_compare, words_.data());
     tested_ += r.tested;
     passed_ += r.passed;
@@ -172,6 +178,19 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
             header.mode = kCodecModeRaw;
             header.lines = 0;
         }
+    }
+    if (post_fn_codec_ && r.written) {
+        // The samples this triangle wrote: changed words, and every covered
+        // sample of a line written without being read (HiZ proved they pass).
+        // An unchanged written word keeps its old function, which gives the same word.
+        std::memset(written_mask_.data(), 0, n);
+        for (uint32_t wi = 0; wi < (n + 63) / 64; ++wi)
+            for (uint64_t bits = cov.mask.w[wi]; bits; bits &= bits - 1) {
+                const uint32_t i = wi * 64 + uint32_t(__builtin_ctzll(bits));
+                const bool read = header_was_clear || need_read[i / kSamplesPerLine];
+                written_mask_[i] = read ? words_[i] != before_[i] : s.state.depth_write;
+            }
+        post_fn_codec_->merge_function(t.tile_index, stored_function(s, geo_, cov.tile_x, cov.tile_y), written_mask_.data());
     }
     if (header != old_header) {
         // With a compressing codec the codec writes headers too (post-cache

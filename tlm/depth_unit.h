@@ -57,6 +57,8 @@ public:
     void record_timing(std::vector<TileTiming>* log) { timing_log_ = log; }
     // Pre-cache or hybrid placement: compressed tiles go through `codec`.
     void attach_codec(CodecUnit* codec);
+    // Post-cache function codec: each triangle's function is merged at the codec.
+    void attach_post_function_codec(CodecUnit* codec);
 
 private:
     void on_tile(TileTxn& t, sc_time& delay);
@@ -87,6 +89,8 @@ private:
     uint64_t header_reads_ = 0, header_writes_ = 0, interlock_stalls_ = 0;
     // Pre-cache codec.
     CodecUnit* codec_ = nullptr;
+    CodecUnit* post_fn_codec_ = nullptr;
+    std::vector<uint8_t> written_mask_;
     std::unique_ptr<TileFunctions> fns_;
     std::vector<uint32_t> before_;
     bool opportunistic_ = false, headers_shared_ = false;

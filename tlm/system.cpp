@@ -140,6 +140,7 @@ struct Top : sc_module {
             depth_cache.to_memory.bind(codec.from_cache);
             codec.to_memory.bind(bus.clients);
             if (codec.placement_kind() == CodecUnit::Placement::Post) depth_cache.set_whole_line_memory(true);
+            if (codec.post_functions()) depth_unit.attach_post_function_codec(&codec);
         }
         if (cfg.codec.compressing()) codec.to_tile_table.bind(tile_table_cache.target);
         hiz_cache.to_memory.bind(bus.clients);

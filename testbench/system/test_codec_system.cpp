@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <iterator>
+#include <vector>
 
 #include "testbench/system/cli_util.h"
 
@@ -42,6 +44,18 @@ const char* kCodecVariants[] = {
     "--set codec.name=plane --set codec.placement=pre",
     "--set codec.name=combined --set codec.placement=pre",
     "--set codec.name=gpe --set codec.placement=pre",
+    "--set codec.name=plane --set codec.placement=post",
+    "--set codec.name=combined --set codec.placement=post",
+    "--set codec.name=gpe --set codec.placement=post",
+};
+
+// At 16 spp (the slow runs) one of each codec family and placement.
+const char* kCodecVariants16[] = {
+    "--set codec.name=depth_offset --set codec.placement=post",
+    "--set codec.name=depth_offset --set codec.placement=hybrid",
+    "--set codec.name=aham11_do --set codec.placement=pre",
+    "--set codec.name=combined --set codec.placement=post",
+    "--set codec.name=gpe --set codec.placement=pre",
 };
 
 bool not_implemented(const CliRun& r) { return r.rc == 2 && r.err.find("not implemented") != std::string::npos; }
@@ -56,7 +70,10 @@ void hash_invariant(const std::string& scene) {
         ASSERT_EQ(base.stats["codec"]["placement"], "none");
         const std::string h = base.stats["depth_buffer"]["hash"];
         int ran = 0;
-        for (const char* v : kCodecVariants) {
+        const bool spp16 = spp.find("spp=16") != std::string::npos;
+        const std::vector<const char*> vs = spp16 ? std::vector<const char*>(std::begin(kCodecVariants16), std::end(kCodecVariants16))
+                                                  : std::vector<const char*>(std::begin(kCodecVariants), std::end(kCodecVariants));
+        for (const char* v : vs) {
             CliRun r = run(scene, std::string(v) + " " + spp);
             if (not_implemented(r)) {
                 std::printf("[skip] %s: %s", v, r.err.c_str());
@@ -70,7 +87,7 @@ void hash_invariant(const std::string& scene) {
             EXPECT_EQ(r.stats["frame"]["tiles_never_written"], base.stats["frame"]["tiles_never_written"]) << v;
             EXPECT_EQ(r.stats["codec"]["tiles"].value("clear", 0), base.stats["frame"]["tiles_never_written"]) << v;
         }
-        EXPECT_EQ(ran, int(sizeof(kCodecVariants) / sizeof(kCodecVariants[0]))) << "every codec is built in";
+        EXPECT_EQ(ran, int(vs.size())) << "every codec is built in";
     }
 }
 
@@ -260,9 +277,6 @@ TEST(CodecSystem, UnimplementedCombinationsAreConfigErrors) {
     expect_config_error("--set codec.name=depth_offset --set codec.placement=pre --set cache.depth.line_bytes=128",
                         "cache.depth.line_bytes");
     expect_config_error("--set codec.name=anchor --set codec.placement=hybrid", "codec.placement");
-    // Function codecs take the rasterizer's functions: pre-cache only (see docs/ARCHITECTURE.md).
-    expect_config_error("--set codec.name=combined --set codec.placement=post", "codec.placement");
-    expect_config_error("--set codec.name=gpe --set codec.placement=post", "codec.placement");
     expect_config_error("--set codec.name=plane --set codec.placement=pre --set raster.descriptor_origin=grid8 "
                         "--set raster.tile_width=16 --set raster.tile_height=16 --set raster.tile_samples=1",
                         "raster.descriptor_origin");
@@ -271,7 +285,7 @@ TEST(CodecSystem, UnimplementedCombinationsAreConfigErrors) {
 TEST(CodecSystem, PaperPresetsRunAndImagesShowTheModes) {
     const std::string h = run("default.json", "").stats["depth_buffer"]["hash"];
     for (const char* p : {"paper1_do_post", "paper1_do_pre", "paper1_do_opportunistic", "paper1_combined_pre",
-                          "paper1_hybrid", "paper2_aham11", "paper2_aham11_do", "paper3_gpe", "paper3_do"}) {
+                          "paper1_combined_post", "paper1_hybrid", "paper2_aham11", "paper2_aham11_do", "paper3_gpe", "paper3_do"}) {
         CliRun r = run("default.json", std::string("--preset ") + p);
         ASSERT_EQ(r.rc, 0) << p << ": " << r.err;
         EXPECT_EQ(r.stats["depth_buffer"]["hash"], h) << p;  // all at the default 4 spp
