@@ -196,11 +196,14 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
         // With a compressing codec the codec writes headers too (post-cache
         // evictions, hybrid): the line may have changed since it was read, so
         // the write is a fresh read-modify-write of it.
-        if (headers_shared_) done = line_access(to_tile_table, tlm::TLM_READ_COMMAND, hline, hbuf, done);
+        // The header goes out with the data: after the compressor when the
+        // codec stored the tile, else alongside the line writes.
+        sc_time hat = via_codec ? done : compute_done;
+        if (headers_shared_) hat = line_access(to_tile_table, tlm::TLM_READ_COMMAND, hline, hbuf, hat);
         uint32_t w = header.pack();
         std::memcpy(hbuf + (ha - hline), &w, 4);
         ++header_writes_;
-        sc_time c = line_access(to_tile_table, tlm::TLM_WRITE_COMMAND, hline, hbuf, done);
+        sc_time c = line_access(to_tile_table, tlm::TLM_WRITE_COMMAND, hline, hbuf, hat);
         done = max_t(done, c);
     }
     if (codec_) codec_->end_tile();

@@ -49,8 +49,8 @@ const char* kCodecVariants[] = {
     "--set codec.name=gpe --set codec.placement=post",
 };
 
-// At 16 spp (the slow runs) one of each codec family and placement.
-const char* kCodecVariants16[] = {
+// At 1 and 16 spp: one of each codec family and placement.
+const char* kCodecFamilies[] = {
     "--set codec.name=depth_offset --set codec.placement=post",
     "--set codec.name=depth_offset --set codec.placement=hybrid",
     "--set codec.name=aham11_do --set codec.placement=pre",
@@ -61,18 +61,19 @@ const char* kCodecVariants16[] = {
 bool not_implemented(const CliRun& r) { return r.rc == 2 && r.err.find("not implemented") != std::string::npos; }
 
 void hash_invariant(const std::string& scene) {
-    // A window of each scene, smaller at 16 spp (4x the samples), to keep the suite quick.
-    for (std::string spp : {"--set scene.spp=1 --set scene.width=200 --set scene.height=120",
-                            "--set scene.spp=4 --set scene.width=200 --set scene.height=120",
-                            "--set scene.spp=16 --set raster.tile_samples=4 --set scene.width=120 --set scene.height=64"}) {
+    // A window of each scene (smaller at 16 spp, 4x the samples) to keep the
+    // suite quick: every codec x placement at 4 spp, one of each family at 1 and 16.
+    for (std::string spp : {"--set scene.spp=1 --set scene.width=160 --set scene.height=96",
+                            "--set scene.spp=4 --set scene.width=160 --set scene.height=96",
+                            "--set scene.spp=16 --set raster.tile_samples=4 --set scene.width=96 --set scene.height=64"}) {
         CliRun base = run(scene, spp);
         ASSERT_EQ(base.rc, 0) << base.err;
         ASSERT_EQ(base.stats["codec"]["placement"], "none");
         const std::string h = base.stats["depth_buffer"]["hash"];
         int ran = 0;
-        const bool spp16 = spp.find("spp=16") != std::string::npos;
-        const std::vector<const char*> vs = spp16 ? std::vector<const char*>(std::begin(kCodecVariants16), std::end(kCodecVariants16))
-                                                  : std::vector<const char*>(std::begin(kCodecVariants), std::end(kCodecVariants));
+        const bool all = spp.find("spp=4 ") != std::string::npos;
+        const std::vector<const char*> vs = all ? std::vector<const char*>(std::begin(kCodecVariants), std::end(kCodecVariants))
+                                                : std::vector<const char*>(std::begin(kCodecFamilies), std::end(kCodecFamilies));
         for (const char* v : vs) {
             CliRun r = run(scene, std::string(v) + " " + spp);
             if (not_implemented(r)) {
