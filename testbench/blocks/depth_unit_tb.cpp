@@ -21,6 +21,9 @@
 #include "rtl_models/tile_table.h"
 #include "testbench/blocks/tb_util.h"
 #include "tlm/cache_block.h"
+#include "rtl_models/bit_io.h"
+#include "rtl_models/depth_test_core.h"
+#include "tlm/codec_unit.h"
 #include "tlm/depth_unit.h"
 #include "tlm/memory.h"
 #include "tlm/system.h"
@@ -408,4 +411,154 @@ TEST(DepthUnitTb, InterlockSameTileOverlapDifferentTiles) {
     for (uint32_t ti : wa.touched)
         for (int idx = 0; idx < a->geo.samples_per_tile(); ++idx)
             ASSERT_EQ(a->word(ti, idx), wa.buf[ti][size_t(idx)]) << "tile " << ti << " sample " << idx;
+}
+
+// ---- pre-cache codec: DepthUnit -> CodecUnit -> depth cache (Paper I §3) ----
+
+namespace {
+
+// A codec whose decisions a test can predict: the non-cleared words of a
+// 64-sample tile span less than 2^20 -> 3 lines (lowest word, clear mask,
+// 20-bit offsets); otherwise no mode fits.
+class RangeCodec : public TileCodec {
+public:
+    static bool fits(const uint32_t* w, uint32_t n, uint32_t clear, uint32_t& lo) {
+        lo = UINT32_MAX;
+        uint32_t hi = 0;
+        for (uint32_t i = 0; i < n; ++i)
+            if (w[i] != clear) { lo = std::min(lo, w[i]); hi = std::max(hi, w[i]); }
+        if (lo == UINT32_MAX) lo = hi = 0;
+        return hi - lo < (1u << 20);
+    }
+    const char* name() const override { return "range"; }
+    CompressResult compress(const TileContext& ctx, TileSamples& in, uint8_t* out) override {
+        uint32_t lo;
+        if (ctx.n != 64 || !fits(in.words, ctx.n, ctx.clear_word, lo)) return {};
+        BitWriter bw(out, 3 * kLineBytes);
+        bw.put(lo, 32);
+        for (uint32_t i = 0; i < 64; ++i) bw.put(in.words[i] == ctx.clear_word, 1);
+        for (uint32_t i = 0; i < 64; ++i) bw.put(in.words[i] == ctx.clear_word ? 0 : in.words[i] - lo, 20);
+        return {true, 3, 3};
+    }
+    bool decompress(const TileContext& ctx, const uint8_t* in, uint32_t lines, uint8_t mode, TileSamples& out) override {
+        if (mode != 3 || lines != 3 || ctx.n != 64) return false;
+        BitReader br(in, 3 * kLineBytes);
+        const uint32_t lo = br.get(32);
+        uint64_t clear = 0;
+        for (uint32_t i = 0; i < 64; ++i) clear |= uint64_t(br.get(1)) << i;
+        for (uint32_t i = 0; i < 64; ++i) {
+            const uint32_t r = br.get(20);
+            out.words[i] = (clear >> i) & 1 ? ctx.clear_word : lo + r;
+        }
+        return !br.overrun();
+    }
+};
+
+struct PreLane : sc_module {
+    Config cfg;
+    TileGeometry geo;
+    MemoryMap map;
+    SamplePattern pattern;
+    DepthGlobals globals;
+    PipeInitiatorSocket<TileTxn> drive{"drive"};
+    DepthUnit du;
+    CodecUnit codec;
+    CacheBlock depth_cache, tt_cache;
+    MemoryBus bus;
+    Memory mem;
+    FeedbackSink fb{"fb"};
+    PreLane(sc_module_name n, const Config& c)
+        : sc_module(n), cfg(c), geo(depth_geo(c)), map(geo), pattern(int(c.scene.spp), c.scene.seed),
+          du("depth_unit", cfg, map, pattern, geo),
+          codec("codec", cfg, map, pattern, geo, &globals, std::make_unique<RangeCodec>()),
+          depth_cache("depth_cache", cfg.cache.depth, cfg.timing.clock_mhz, cfg.timed()),
+          tt_cache("tt_cache", cfg.cache.tile_table, cfg.timing.clock_mhz, cfg.timed()),
+          bus("bus", map, 64, cfg.memory.bytes_per_cycle, cfg.memory.clock_mhz, cfg.timed()),
+          mem("mem", map.end, ns(80)) {
+        drive.bind(du.tiles_in);
+        du.feedback_out.bind(fb.in);
+        du.to_depth_cache.bind(depth_cache.target);
+        du.to_tile_table.bind(tt_cache.target);
+        codec.to_memory.bind(depth_cache.target);
+        codec.to_tile_table.bind(tt_cache.target);
+        depth_cache.to_memory.bind(bus.clients);
+        tt_cache.to_memory.bind(bus.clients);
+        bus.to_memory.bind(mem.target);
+        codec.attach_depth_cache(&depth_cache);
+        du.attach_codec(&codec);
+        std::memset(mem.data(), kGarbage, map.hiz_base);
+        const uint32_t h = TileHeader{}.pack();
+        for (uint64_t i = 0; i < map.tile_count; ++i) std::memcpy(mem.data() + map.header_addr(i), &h, 4);
+    }
+    TileHeader header(uint64_t tile) const {
+        uint32_t w;
+        std::memcpy(&w, mem.data() + map.header_addr(tile), 4);
+        return TileHeader::unpack(w);
+    }
+};
+
+}  // namespace
+
+TEST(DepthUnitTb, PreCacheCodecRecompressesOnlyWhatPaperISays) {
+    Config cfg = depth_cfg();
+    cfg.codec.name = "range";
+    cfg.codec.placement = "pre";
+    cfg.cache.depth.size_kb = 1;  // 16 lines: tiles get evicted and re-read
+    auto lane = std::make_unique<PreLane>("pre", cfg);
+    Workload w = build_workload(lane->geo, lane->pattern, cfg.depth.format, scene_triangles(), true);
+    ASSERT_EQ(w.coverage_mismatch, 0u);
+
+    // The policy, replayed tile by tile on a plain copy of the buffer:
+    // cleared or compressed tiles that get a write are compressed again; a
+    // RAW tile only when the triangle overwrites every sample; every access
+    // to a compressed tile decompresses it.
+    enum State { Clear, Compressed, Raw };
+    const uint32_t n = 64, clearw = clear_word(cfg.depth.format);
+    std::vector<State> st(size_t(lane->geo.tile_count()), Clear);
+    std::vector<std::vector<uint32_t>> buf(st.size(), std::vector<uint32_t>(n, clearw));
+    uint64_t compresses = 0, decompresses = 0, raw_partial = 0, raw_overwritten = 0, recompressed = 0, failed = 0;
+    for (const TileTxn& t : w.txn) {
+        std::vector<uint32_t>& b = buf[t.tile_index];
+        State& s = st[t.tile_index];
+        decompresses += s == Compressed;
+        DepthTestResult r = depth_test_tile(*t.setup, *t.cov, lane->pattern, lane->geo, cfg.depth.format,
+                                            t.decision == CoarseDecision::Pass, b.data());
+        if (!r.written) continue;
+        if (s == Raw && uint32_t(r.written) < n) { ++raw_partial; continue; }
+        raw_overwritten += s == Raw;
+        recompressed += s == Compressed;
+        ++compresses;
+        uint32_t lo;
+        s = RangeCodec::fits(b.data(), n, clearw, lo) ? Compressed : Raw;
+        failed += s == Raw;
+    }
+    ASSERT_GT(raw_partial, 0u) << "workload never updates a RAW tile in part";
+    ASSERT_GT(recompressed, 0u);
+    ASSERT_GT(failed, 0u);
+    ASSERT_GT(compresses - failed, 0u);
+
+    ASSERT_TRUE(run_and_flush(*lane, w));
+    nlohmann::json s;
+    lane->codec.report(s);
+    lane->du.report(s);
+    EXPECT_EQ(s["codec.compress_calls"], compresses);
+    EXPECT_EQ(s["codec.compress_failures"], failed);
+    EXPECT_EQ(s["codec.recompressions"], recompressed);
+    EXPECT_EQ(s["codec.decompress_calls"], decompresses);
+    EXPECT_EQ(s["ztest.raw_tiles_updated_per_line"], raw_partial);
+    EXPECT_EQ(s["ztest.raw_tiles_overwritten"], raw_overwritten);
+    // Memory after the flush: the header says how, and the tile decodes to the plain loop's buffer.
+    std::vector<uint32_t> words(n);
+    for (uint32_t ti = 0; ti < uint32_t(st.size()); ++ti) {
+        SCOPED_TRACE("tile " + std::to_string(ti));
+        const TileHeader h = lane->header(ti);
+        switch (st[ti]) {
+            case Clear: EXPECT_TRUE(h.clear); continue;
+            case Compressed: EXPECT_EQ(h, (TileHeader{false, 3, 3})); break;
+            case Raw: EXPECT_EQ(h, (TileHeader{false, 0, 0})); break;
+        }
+        ASSERT_TRUE(lane->codec.decode(ti, h, lane->mem.data() + lane->map.tile_addr(ti), words.data()));
+        EXPECT_EQ(words, w.buf[ti]);
+        EXPECT_EQ(words, buf[ti]);
+    }
 }

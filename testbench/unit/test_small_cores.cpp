@@ -48,7 +48,7 @@ TEST(RawCodec, RoundTripAndRejectsWhatItCannotDecode) {
         }
     }
     EXPECT_NE(make_codec("raw"), nullptr);
-    EXPECT_EQ(make_codec("aham11"), nullptr);
+    EXPECT_EQ(make_codec("no_such_codec"), nullptr);
 }
 
 TEST(DepthTestCore, MatchesAPlainPerSampleLoop) {
