@@ -233,7 +233,8 @@ Workload build_workload(const TileGeometry& geo, const SamplePattern& pat, Depth
 
 // Sends the tiles like a rasterizer (one a cycle, never before the previous
 // was accepted), then flushes both caches.
-void drive_and_flush(DepthLane& l, Workload& w) {
+template <class Lane>
+void drive_and_flush(Lane& l, Workload& w) {
     sc_time t = sc_time_stamp();
     for (auto& txn : w.txn) {
         t += ns(1);
@@ -248,7 +249,8 @@ void drive_and_flush(DepthLane& l, Workload& w) {
 }
 
 // Runs the tile stream and the flush; false if the driver did not finish.
-bool run_and_flush(DepthLane& lane, Workload& w) {
+template <class Lane>
+bool run_and_flush(Lane& lane, Workload& w) {
     auto run = std::make_unique<Runner>("runner", [&] { drive_and_flush(lane, w); });
     sc_start();
     return run->finished;
