@@ -48,7 +48,8 @@ CodecUnit::CodecUnit(sc_module_name name, const Config& cfg, const MemoryMap& ma
       c_lat_(cycles(cfg.codec.compress_cycles, cfg.timing.clock_mhz)),
       c_int_(cycles(cfg.codec.compress_interval_cycles, cfg.timing.clock_mhz)),
       d_lat_(cycles(cfg.codec.decompress_cycles, cfg.timing.clock_mhz)),
-      d_int_(cycles(cfg.codec.decompress_interval_cycles, cfg.timing.clock_mhz)) {
+      d_int_(cycles(cfg.codec.decompress_interval_cycles, cfg.timing.clock_mhz)),
+      transaction_bytes_(cfg.memory.transaction_bytes) {
     if (!codec_) throw std::logic_error("codec not implemented: " + cfg.codec.name);  // config rejects it first
     if (placement_ == Placement::Hybrid) {
         CodecOptions o = cfg.codec.options();
@@ -108,7 +109,19 @@ sc_time CodecUnit::book(SlotCalendar& port, const sc_time& at, const sc_time& in
 }
 
 sc_time CodecUnit::line_io(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at) {
-    return line_access(to_memory, gp_, cmd, addr, data, at, timed_, name());
+    if (placement_ != Placement::Post || transaction_bytes_ == kLineBytes)
+        return line_access(to_memory, gp_, cmd, addr, data, at, timed_, name());
+    // Post-cache: straight onto the bus, in its transaction size.
+    const sc_time now = sc_time_stamp();
+    sc_time done = at;
+    for (uint32_t off = 0; off < kLineBytes; off += transaction_bytes_) {
+        prepare_line(gp_, cmd, addr + off, data + off, transaction_bytes_);
+        sc_time d = timed_ ? at - now : SC_ZERO_TIME;
+        to_memory->b_transport(gp_, d);
+        if (gp_.is_response_error()) SC_REPORT_FATAL(name(), ("line access failed: " + gp_.get_response_string()).c_str());
+        done = max_t(done, now + d);
+    }
+    return timed_ ? done : now;
 }
 
 sc_time CodecUnit::header_read(uint32_t tile, const sc_time& at, TileHeader& h) {

@@ -135,6 +135,7 @@ private:
     DepthFormat format_;
     bool timed_;
     sc_time c_lat_, c_int_, d_lat_, d_int_;
+    uint32_t transaction_bytes_;
     SlotCalendar compress_port_, decompress_port_;
     CacheBlock* depth_cache_ = nullptr;
     int64_t busy_tile_ = -1;

@@ -133,7 +133,7 @@ TEST(CodecSystem, CacheSizeChangesBytesNotTheBuffer) {
     const std::string h = run("default.json", tiles).stats["depth_buffer"]["hash"];
     for (const char* p : {"post", "pre", "hybrid"}) {
         uint64_t small = 0, big = 0;
-        for (const char* c : {"--set cache.depth.size_kb=1 --set cache.depth.ways=1",
+        for (const char* c : {"--set cache.depth.size_kb=1 --set cache.depth.ways=1 --set memory.transaction_bytes=32",
                               "--set cache.depth.size_kb=2 --set cache.depth.ways=0",
                               "--set cache.depth.size_kb=8",
                               "--set cache.depth.size_kb=256 --set cache.depth.ways=0"}) {
