@@ -309,3 +309,17 @@ TEST(CodecSystem, PaperPresetsRunAndImagesShowTheModes) {
     EXPECT_EQ(tiles, uint64_t((W + 3) / 4) * uint64_t((H + 3) / 4));
     fs::remove_all(out);
 }
+
+TEST(CodecSystem, HashInvariantInEveryDepthFormat) {
+    for (const char* f : {"unorm16", "unorm32", "float32", "float32_complementary"}) {
+        const std::string fmt = std::string(" --set depth.format=") + f;
+        CliRun base = run("default.json", fmt);
+        ASSERT_EQ(base.rc, 0) << base.err;
+        for (const char* v : kCodecFamilies) {
+            CliRun r = run("default.json", std::string(v) + fmt);
+            ASSERT_EQ(r.rc, 0) << v << fmt << ": " << r.err;
+            EXPECT_EQ(r.stats["depth_buffer"]["hash"], base.stats["depth_buffer"]["hash"]) << v << fmt;
+            EXPECT_LT(r.stats["codec"]["stored_fraction_of_raw"].get<double>(), 1.0) << v << fmt;
+        }
+    }
+}
