@@ -6,6 +6,7 @@
 #include "rtl_models/tile_sites.h"
 #include "tlm/cache_block.h"
 #include "tlm/line_access.h"
+#include "tlm/trace.h"
 
 namespace stochz {
 
@@ -74,6 +75,7 @@ CodecUnit::CodecUnit(sc_module_name name, const Config& cfg, const MemoryMap& ma
     hybrid_lines_.resize(size_t(n) * 4 + kLineBytes);
     post_words_.resize(n);
     if (codec_->needs_functions()) post_fns_ = std::make_unique<TileFunctions>();
+    if (timed_ && cfg.codec.compressing() && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
 }
 
 const char* CodecUnit::placement() const {
@@ -103,9 +105,12 @@ const TileContext& CodecUnit::context(uint32_t tile) {
     return ctx_;
 }
 
-sc_time CodecUnit::book(SlotCalendar& port, const sc_time& at, const sc_time& interval, const sc_time& latency) {
+sc_time CodecUnit::book(SlotCalendar& port, const sc_time& at, const sc_time& interval, const sc_time& latency,
+                        const char* what, uint32_t tile) {
     if (!timed_) return sc_time_stamp();
-    return port.book(at, interval, sc_time_stamp()) + latency;
+    const sc_time start = port.book(at, interval, sc_time_stamp());
+    if (trace_ >= 0) TraceRecorder::active()->complete(trace_, what, start, start + latency, tile);
+    return start + latency;
 }
 
 sc_time CodecUnit::line_io(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at) {
@@ -176,7 +181,7 @@ sc_time CodecUnit::load(uint32_t tile, const TileHeader& h, Tile& t, const sc_ti
     t.refs_valid = s.refs_valid;
     t.ref_lo = s.ref_lo;
     t.ref_hi = s.ref_hi;
-    return book(decompress_port_, ready, d_int_, d_lat_);
+    return book(decompress_port_, ready, d_int_, d_lat_, "decompress", tile);
 }
 
 sc_time CodecUnit::store(uint32_t tile, const TileHeader& old, Tile& t, const RefHint* hint, const sc_time& at,
@@ -189,7 +194,7 @@ sc_time CodecUnit::store(uint32_t tile, const TileHeader& old, Tile& t, const Re
     ++compress_calls_;
     if (!old.clear && old.mode != kCodecModeRaw) ++recompressions_;
     CompressResult r = codec_->compress(ctx, s, lines_.data());
-    const sc_time ready = book(compress_port_, at, c_int_, c_lat_);
+    const sc_time ready = book(compress_port_, at, c_int_, c_lat_, "compress", tile);
     const uint32_t raw_lines = ctx.raw_lines();
     if (r.ok) {
         ++compress_ok_;
@@ -376,7 +381,7 @@ bool CodecUnit::on_depth_evict(uint64_t addr, const sc_time& at, sc_time& done) 
     s.words = words.data();
     ++compress_calls_;
     CompressResult r = brute_->compress(context(tile), s, hybrid_lines_.data());
-    const sc_time ready = book(compress_port_, at, c_int_, c_lat_);
+    const sc_time ready = book(compress_port_, at, c_int_, c_lat_, "compress (eviction)", tile);
     if (!r.ok) {
         ++compress_failures_;
         ++evict_failed_;

@@ -121,7 +121,8 @@ private:
     TileHeader header_peek(uint32_t tile);
     sc_time line_io(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at);
     // Books the compressor or decompressor; returns when its result is ready.
-    sc_time book(SlotCalendar& port, const sc_time& at, const sc_time& interval, const sc_time& latency);
+    sc_time book(SlotCalendar& port, const sc_time& at, const sc_time& interval, const sc_time& latency,
+                 const char* what, uint32_t tile);
     bool on_depth_evict(uint64_t addr, const sc_time& at, sc_time& done);
 
     Config::Codec cfg_;
@@ -139,6 +140,7 @@ private:
     SlotCalendar compress_port_, decompress_port_;
     CacheBlock* depth_cache_ = nullptr;
     int64_t busy_tile_ = -1;
+    int trace_ = -1;
     bool want_sites_;
     TileContext ctx_;
     int64_t ctx_tile_ = -1;
