@@ -5,7 +5,9 @@
 // not assumed; unimplemented combinations are config errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <map>
 #include <iterator>
 #include <vector>
 
@@ -322,4 +324,27 @@ TEST(CodecSystem, HashInvariantInEveryDepthFormat) {
             EXPECT_LT(r.stats["codec"]["stored_fraction_of_raw"].get<double>(), 1.0) << v << fmt;
         }
     }
+}
+
+TEST(CodecSystem, PerfettoTraceHasEveryCodecCall) {
+    std::string out = temp_dir("codec-trace");
+    CliRun r = run_cli("run --quiet --trace perfetto --set codec.name=depth_offset --set codec.placement=pre "
+                       "--set codec.compress_interval_cycles=20 --out " + out, out);
+    ASSERT_EQ(r.rc, 0) << r.err;
+    auto t = nlohmann::json::parse(slurp(out + "/trace.json"));
+    std::map<int, std::string> tracks;
+    uint64_t compress = 0, decompress = 0;
+    double last_end = 0;
+    for (const auto& e : t["traceEvents"])
+        if (e["ph"] == "M") tracks[e["tid"].get<int>()] = e["args"]["name"];
+    for (const auto& e : t["traceEvents"]) {
+        if (e["ph"] != "X" || tracks[e["tid"].get<int>()].rfind("stochz.codec", 0) != 0) continue;
+        compress += e["name"] == "compress";
+        decompress += e["name"] == "decompress";
+        last_end = std::max(last_end, e["ts"].get<double>() + e["dur"].get<double>());
+    }
+    EXPECT_EQ(compress, r.stats["codec"]["compress_calls"].get<uint64_t>());
+    EXPECT_EQ(decompress, r.stats["codec"]["decompress_calls"].get<uint64_t>());
+    EXPECT_LE(last_end, r.stats["frame"]["simulated_ns"].get<double>() / 1e3 + 1e-6);
+    fs::remove_all(out);
 }
