@@ -4,8 +4,8 @@
 
 namespace stochz {
 
-CacheModel::CacheModel(uint64_t size_bytes, uint32_t line_bytes, uint32_t ways)
-    : line_bytes_(line_bytes) {
+CacheModel::CacheModel(uint64_t size_bytes, uint32_t line_bytes, uint32_t ways, bool xor_index)
+    : line_bytes_(line_bytes), xor_index_(xor_index) {
     if (line_bytes == 0 || size_bytes < line_bytes) throw std::invalid_argument("cache smaller than a line");
     uint64_t lines = size_bytes / line_bytes;
     if (ways == 0 || ways > lines) ways = uint32_t(lines);

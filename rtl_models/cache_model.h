@@ -11,7 +11,10 @@ namespace stochz {
 class CacheModel {
 public:
     // size_bytes / line_bytes lines, `ways` per set (ways = 0: fully associative).
-    CacheModel(uint64_t size_bytes, uint32_t line_bytes, uint32_t ways);
+    // xor_index: the set is the line address XOR-folded with its upper bits
+    // instead of the line address modulo the sets, so lines that recur at a
+    // fixed stride (the first lines of compressed tiles) spread over all sets.
+    CacheModel(uint64_t size_bytes, uint32_t line_bytes, uint32_t ways, bool xor_index = false);
 
     struct Slot { uint32_t set, way; };
     struct Victim { bool valid = false, dirty = false; uint64_t addr = 0; };
@@ -52,9 +55,15 @@ private:
     struct Line { uint64_t tag = 0; uint64_t stamp = 0; bool valid = false, dirty = false; };
     Line& line(const Slot& s) { return lines_[uint64_t(s.set) * ways_ + s.way]; }
     const Line& line(const Slot& s) const { return lines_[uint64_t(s.set) * ways_ + s.way]; }
-    uint32_t set_of(uint64_t addr) const { return uint32_t((addr / line_bytes_) % sets_); }
+    uint32_t set_of(uint64_t addr) const {
+        const uint64_t a = addr / line_bytes_;
+        if (!xor_index_) return uint32_t(a % sets_);
+        const uint64_t s = sets_;
+        return uint32_t((a ^ (a / s) ^ (a / (s * s))) % s);
+    }
 
     uint32_t line_bytes_, sets_, ways_;
+    bool xor_index_ = false;
     uint64_t clock_ = 0;
     std::vector<Line> lines_;
     std::vector<uint8_t> data_;

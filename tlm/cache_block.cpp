@@ -15,7 +15,7 @@ using namespace sc_core;
 CacheBlock::CacheBlock(sc_module_name name, const CacheConfig& cfg, double clock_mhz, bool timed,
                        uint32_t transaction_bytes)
     : sc_module(name), target("target"), to_memory("to_memory"),
-      model_(uint64_t(cfg.size_kb) * 1024, cfg.line_bytes, cfg.ways),
+      model_(uint64_t(cfg.size_kb) * 1024, cfg.line_bytes, cfg.ways, cfg.set_index == "xor"),
       hit_time_(cycles(cfg.hit_cycles, clock_mhz)), port_slot_(cycles(1, clock_mhz)), timed_(timed),
       transaction_bytes_(transaction_bytes) {
     if (cfg.line_bytes % transaction_bytes || cfg.line_bytes < kLineBytes)

@@ -16,7 +16,7 @@ json default_config_json() {
     Config c;
     auto cache = [](const CacheConfig& k) {
         return json{{"size_kb", k.size_kb}, {"ways", k.ways}, {"hit_cycles", k.hit_cycles},
-                    {"line_bytes", k.line_bytes}};
+                    {"line_bytes", k.line_bytes}, {"set_index", k.set_index}};
     };
     return json{
         {"hiz", {{"algorithm", c.hiz.algorithm}, {"latency_cycles", c.hiz.latency_cycles},
@@ -249,6 +249,7 @@ Config parse_config(const json& cfg, const std::string& file) {
         k.line_bytes = uint32_t(r.u(p + ".line_bytes", 64, 256));
         if (k.line_bytes != 64 && k.line_bytes != 128 && k.line_bytes != 256)
             throw input_error(file, p + ".line_bytes", "must be 64, 128 or 256");
+        k.set_index = r.s(p + ".set_index", {"modulo", "xor"}, {"modulo", "xor"});
         uint64_t lines = uint64_t(k.size_kb) * 1024 / k.line_bytes;
         if (k.ways && lines % k.ways)
             throw input_error(file, p + ".ways", "cache of " + std::to_string(lines) +

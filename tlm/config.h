@@ -19,6 +19,7 @@ struct CacheConfig {
     uint32_t ways = 4;        // 0: fully associative
     uint32_t hit_cycles = 2;
     uint32_t line_bytes = 64; // 64, 128 or 256; clients access 64-byte sectors
+    std::string set_index = "modulo";  // modulo | xor (hashed set index; rtl_models/cache_model.h)
 };
 
 struct Config {
@@ -50,7 +51,7 @@ struct Config {
         bool compressing() const { return name != "raw"; }
     } codec;
     struct Caches {
-        CacheConfig depth{32, 4, 2, 64}, hiz{16, 4, 1, 64}, tile_table{4, 4, 1, 64};
+        CacheConfig depth{32, 4, 2, 64, "modulo"}, hiz{16, 4, 1, 64, "modulo"}, tile_table{4, 4, 1, 64, "modulo"};
     } cache;
     struct Memory {
         double latency_ns = 100.0;

@@ -137,7 +137,7 @@ TEST(CodecSystem, CacheSizeChangesBytesNotTheBuffer) {
         uint64_t small = 0, big = 0;
         for (const char* c : {"--set cache.depth.size_kb=1 --set cache.depth.ways=1 --set memory.transaction_bytes=32",
                               "--set cache.depth.size_kb=2 --set cache.depth.ways=0",
-                              "--set cache.depth.size_kb=8",
+                              "--set cache.depth.size_kb=8 --set cache.depth.set_index=xor",
                               "--set cache.depth.size_kb=256 --set cache.depth.ways=0"}) {
             CliRun r = run("default.json", std::string("--set codec.name=depth_offset --set codec.placement=") + p +
                                                " " + c + tiles);
@@ -196,20 +196,28 @@ TEST(CodecSystem, PreCacheDepthOffsetMovesFewerDepthBytesThanRaw) {
 
 TEST(CodecSystem, PreCacheBeatsPostCacheAtASmallCache) {
     // Pre-cache holds compressed tiles, so the same cache holds more of them
-    // (Paper I Fig. 6). Measured on the default scene: about 10% fewer depth bytes at 2 kB.
+    // (Paper I Fig. 6) -- if the compressed tiles' lines can use every set:
+    // with a modulo set index the first lines of 4-line tiles reach only half
+    // the sets of a 2 kB 4-way cache and the gain vanishes (measured: 0.3%);
+    // a hashed index (cache.depth.set_index=xor) or full associativity gives
+    // it back (measured about 10% on the default scene).
     const std::string t = " --set raster.tile_width=4 --set raster.tile_height=4 --set cache.depth.size_kb=2";
-    CliRun post = run("default.json", "--set codec.name=depth_offset --set codec.placement=post" + t);
-    CliRun pre = run("default.json", "--set codec.name=depth_offset --set codec.placement=pre" + t);
-    ASSERT_EQ(post.rc, 0) << post.err;
-    ASSERT_EQ(pre.rc, 0) << pre.err;
-    const uint64_t a = depth_bytes(post.stats), b = depth_bytes(pre.stats);
-    std::printf("[measured] default 4x4x4, 2 kB depth cache: post-cache DO %llu depth bytes, pre-cache %llu (%.1f%%)\n",
-                (unsigned long long)a, (unsigned long long)b, 100.0 * double(b) / double(a));
-    EXPECT_LT(b, a);
-    // Pre-cache works the codec harder (Paper I Fig. 7).
-    EXPECT_GT(pre.stats["codec"]["compress_calls"].get<uint64_t>(), post.stats["codec"]["compress_calls"].get<uint64_t>());
-    EXPECT_GT(pre.stats["codec"]["decompress_calls"].get<uint64_t>(), post.stats["codec"]["decompress_calls"].get<uint64_t>());
-    EXPECT_EQ(pre.stats["depth_buffer"]["hash"], post.stats["depth_buffer"]["hash"]);
+    for (const char* c : {" --set cache.depth.set_index=xor", " --set cache.depth.ways=0",
+                          " --set cache.depth.ways=4"}) {
+        CliRun post = run("default.json", "--set codec.name=depth_offset --set codec.placement=post" + t + c);
+        CliRun pre = run("default.json", "--set codec.name=depth_offset --set codec.placement=pre" + t + c);
+        ASSERT_EQ(post.rc, 0) << post.err;
+        ASSERT_EQ(pre.rc, 0) << pre.err;
+        const uint64_t a = depth_bytes(post.stats), b = depth_bytes(pre.stats);
+        std::printf("[measured] default 4x4x4, 2 kB depth cache%s: post-cache DO %llu depth bytes, pre-cache %llu (%.1f%%)\n",
+                    c, (unsigned long long)a, (unsigned long long)b, 100.0 * double(b) / double(a));
+        EXPECT_LT(b, a) << c;
+        if (std::string(c).find("ways=4") == std::string::npos) EXPECT_LT(double(b), 0.95 * double(a)) << c;
+        // Pre-cache works the codec harder (Paper I Fig. 7).
+        EXPECT_GT(pre.stats["codec"]["compress_calls"].get<uint64_t>(), post.stats["codec"]["compress_calls"].get<uint64_t>());
+        EXPECT_GT(pre.stats["codec"]["decompress_calls"].get<uint64_t>(), post.stats["codec"]["decompress_calls"].get<uint64_t>());
+        EXPECT_EQ(pre.stats["depth_buffer"]["hash"], post.stats["depth_buffer"]["hash"]);
+    }
 }
 
 TEST(CodecSystem, PlacementsReportWhatTheyDid) {
@@ -266,6 +274,7 @@ void expect_config_error(const std::string& sets, const std::string& field) {
 TEST(CodecSystem, UnimplementedCombinationsAreConfigErrors) {
     expect_config_error("--set codec.name=zfp", "codec.name");
     expect_config_error("--set codec.placement=sideways", "codec.placement");
+    expect_config_error("--set cache.depth.set_index=random", "cache.depth.set_index");
     expect_config_error("--set codec.depth_offset.update=lazy", "codec.depth_offset.update");
     expect_config_error("--set codec.depth_offset.ref_bits=24", "codec.depth_offset.ref_bits");
     expect_config_error("--set codec.plane.max_planes=0", "codec.plane.max_planes");

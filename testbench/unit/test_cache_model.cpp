@@ -1,6 +1,8 @@
 // Cache model against a plain reference: per set, a list in LRU order.
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include <list>
 #include <map>
 #include <random>
@@ -64,4 +66,26 @@ TEST(CacheModel, FlushVisitsEachDirtyLineOnce) {
     EXPECT_EQ(n, 2);
     c.for_each_dirty([&](uint64_t, uint8_t*) { ++n; });
     EXPECT_EQ(n, 2);
+}
+
+TEST(CacheModel, XorIndexSpreadsAFixedStrideOverEverySet) {
+    // 32 lines of 64 B, 4 ways: 8 sets. Lines at a stride of 4 (the first
+    // line of each 4-line tile, as compressed tiles in a pre-cache cache)
+    // reach 2 sets by modulo and all 8 XOR-folded.
+    for (bool x : {false, true}) {
+        CacheModel c(2048, 64, 4, x);
+        std::set<uint32_t> sets;
+        for (uint64_t t = 0; t < 64; ++t) {
+            CacheModel::Victim v;
+            sets.insert(c.victim_slot(t * 256, v).set);
+        }
+        EXPECT_EQ(sets.size(), x ? 8u : 2u) << (x ? "xor" : "modulo");
+        // Either way a line is found where it was filled, and nowhere else.
+        CacheModel::Victim v;
+        CacheModel::Slot s = c.victim_slot(4096 + 64, v), f;
+        c.fill(s, 4096 + 64, false);
+        EXPECT_TRUE(c.find(4096 + 64, f));
+        EXPECT_EQ(f.set, s.set);
+        EXPECT_FALSE(c.find(4096, f));
+    }
 }
