@@ -16,7 +16,7 @@ json default_config_json() {
     Config c;
     auto cache = [](const CacheConfig& k) {
         return json{{"size_kb", k.size_kb}, {"ways", k.ways}, {"hit_cycles", k.hit_cycles},
-                    {"line_bytes", k.line_bytes}};
+                    {"line_bytes", k.line_bytes}, {"set_index", k.set_index}};
     };
     return json{
         {"hiz", {{"algorithm", c.hiz.algorithm}, {"latency_cycles", c.hiz.latency_cycles},
@@ -26,8 +26,12 @@ json default_config_json() {
         {"codec",
          {{"name", c.codec.name},
           {"placement", c.codec.placement},
+          {"depth_offset", {{"update", c.codec.do_update}, {"ref_bits", c.codec.do_ref_bits}}},
+          {"plane", {{"max_planes", c.codec.pe_max_planes}}},
           {"compress_cycles", c.codec.compress_cycles},
-          {"decompress_cycles", c.codec.decompress_cycles}}},
+          {"compress_interval_cycles", c.codec.compress_interval_cycles},
+          {"decompress_cycles", c.codec.decompress_cycles},
+          {"decompress_interval_cycles", c.codec.decompress_interval_cycles}}},
         {"cache", {{"depth", cache(c.cache.depth)}, {"hiz", cache(c.cache.hiz)},
                    {"tile_table", cache(c.cache.tile_table)}}},
         {"memory",
@@ -174,6 +178,38 @@ struct Reader {
 };
 
 bool pow2(uint64_t v) { return v && !(v & (v - 1)); }
+
+// Codec x placement x cache combinations the model implements (tlm/codec_unit.h).
+void check_codec_combination(const Config& c, const std::string& file) {
+    const Config::Codec& k = c.codec;
+    if (!k.compressing()) return;  // RAW: the placement changes nothing
+    const auto codec = make_codec(k.options());
+    const bool fn = codec->needs_functions();
+    const uint64_t tile_bytes = uint64_t(c.raster.tile_width) * c.raster.tile_height * c.tile_samples() * 4;
+    if (k.placement == "hybrid" && k.name != "depth_offset")
+        throw input_error(file, "codec.placement",
+                          "hybrid (opportunistic pre-cache + brute-force post-cache depth offset) needs codec.name=depth_offset");
+    if (k.do_update == "opportunistic" && k.placement == "post")
+        throw input_error(file, "codec.depth_offset.update",
+                          "opportunistic depth offset needs the triangle's HiZ bounds: placement pre or hybrid");
+    if (fn && c.raster.descriptor_origin == "grid8" && (c.raster.tile_width > 8 || c.raster.tile_height > 8))
+        throw input_error(file, "raster.descriptor_origin",
+                          "grid8 re-bases descriptors per 8x8 block: a function codec needs tiles of at most 8x8 pixels");
+    if (k.placement == "post") {
+        // The post-cache depth cache allocates whole tiles.
+        const uint64_t lines = uint64_t(c.cache.depth.size_kb) * 1024 / tile_bytes;
+        if (lines == 0)
+            throw input_error(file, "cache.depth.size_kb",
+                              "a post-cache depth cache holds whole tiles of " + std::to_string(tile_bytes) + " bytes");
+        if (c.cache.depth.ways && c.cache.depth.ways <= lines && lines % c.cache.depth.ways)
+            throw input_error(file, "cache.depth.ways",
+                              "post-cache depth cache of " + std::to_string(lines) + " tiles is not a multiple of " +
+                                  std::to_string(c.cache.depth.ways) + " ways");
+    } else if (c.cache.depth.line_bytes != kLineBytes) {
+        throw input_error(file, "cache.depth.line_bytes",
+                          "a pre-cache (compressed) depth cache keys 64-byte lines");
+    }
+}
 }  // namespace
 
 Config parse_config(const json& cfg, const std::string& file) {
@@ -194,11 +230,29 @@ Config parse_config(const json& cfg, const std::string& file) {
         throw input_error(file, "hiz.zmask_layers", "PACKED ZMASK has two layers (its 128-bit tile has room for three values)");
     c.hiz.zmask_samples = uint32_t(r.u("hiz.zmask_samples", 16, 128));
     if (!pow2(c.hiz.zmask_samples)) throw input_error(file, "hiz.zmask_samples", "must be 16, 32, 64 or 128");
-    c.codec.name = r.s("codec.name", {"raw", "depth_offset", "plane", "combined", "anchor", "aham11", "gpe"},
-                       {"raw"});
-    c.codec.placement = r.s("codec.placement", {"pre", "post"}, {"pre", "post"});
+    c.codec.placement = r.s("codec.placement", {"pre", "post", "hybrid"}, {"pre", "post", "hybrid"});
+    c.codec.do_update = r.s("codec.depth_offset.update", {"brute", "opportunistic"}, {"brute", "opportunistic"});
+    c.codec.do_ref_bits = uint32_t(r.u("codec.depth_offset.ref_bits", 16, 32));
+    if (c.codec.do_ref_bits != 16 && c.codec.do_ref_bits != 32)
+        throw input_error(file, "codec.depth_offset.ref_bits", "must be 16 or 32");
+    c.codec.pe_max_planes = uint32_t(r.u("codec.plane.max_planes", 1, 8));
     c.codec.compress_cycles = uint32_t(r.u("codec.compress_cycles", 0, 100000));
+    c.codec.compress_interval_cycles = uint32_t(r.u("codec.compress_interval_cycles", 0, 100000));
     c.codec.decompress_cycles = uint32_t(r.u("codec.decompress_cycles", 0, 100000));
+    c.codec.decompress_interval_cycles = uint32_t(r.u("codec.decompress_interval_cycles", 0, 100000));
+    {
+        // The codec is implemented when make_codec builds it (rtl_models/codec.cpp).
+        const std::string name = r.at("codec.name").get<std::string>();
+        bool known = false;
+        for (const char* a : {"raw", "depth_offset", "plane", "combined", "anchor", "aham11", "aham11_do", "gpe"})
+            known = known || name == a;
+        if (!known)
+            throw input_error(file, "codec.name", "unknown value \"" + name +
+                              "\" (expected raw | depth_offset | plane | combined | anchor | aham11 | aham11_do | gpe)");
+        c.codec.name = name;
+        if (!make_codec(c.codec.options()))
+            throw input_error(file, "codec.name", "\"" + name + "\" is not implemented yet");
+    }
     auto cache = [&](const std::string& p, CacheConfig& k) {
         k.size_kb = uint32_t(r.u(p + ".size_kb", 1, 1u << 20));
         k.ways = uint32_t(r.u(p + ".ways", 0, 64));
@@ -206,6 +260,7 @@ Config parse_config(const json& cfg, const std::string& file) {
         k.line_bytes = uint32_t(r.u(p + ".line_bytes", 64, 256));
         if (k.line_bytes != 64 && k.line_bytes != 128 && k.line_bytes != 256)
             throw input_error(file, p + ".line_bytes", "must be 64, 128 or 256");
+        k.set_index = r.s(p + ".set_index", {"modulo", "xor"}, {"modulo", "xor"});
         uint64_t lines = uint64_t(k.size_kb) * 1024 / k.line_bytes;
         if (k.ways && lines % k.ways)
             throw input_error(file, p + ".ways", "cache of " + std::to_string(lines) +
@@ -285,6 +340,7 @@ Config parse_config(const json& cfg, const std::string& file) {
         throw input_error(file, "raster.tile_width",
                           "tile of " + std::to_string(tile_samples) +
                               " samples is not a whole number of 64-byte lines (needs 16n samples)");
+    check_codec_combination(c, file);
     return c;
 }
 
@@ -345,6 +401,43 @@ const std::vector<Preset>& presets() {
          json{{"scene", {{"spp", 16}}}, {"raster", {{"tile_width", 8}, {"tile_height", 8}, {"tile_samples", 4}, {"tile_split", "time"}}}}},
         {"paper3_4spp_16x16x1", "Paper III's 4 spp tiles: 16x16 pixels x 1 sample, 16 lines a tile",
          json{{"raster", {{"tile_width", 16}, {"tile_height", 16}, {"tile_samples", 1}}}}},
+        // Paper I: 8x8-sample tiles with 512-bit lines (4 lines a tile). At our
+        // default 4 spp that is 4x4 pixels x 4 samples, so the presets keep the
+        // scene's sample pattern (8x8 pixels at 1 spp would change the image).
+        {"paper1_do_post", "Paper I post-cache depth offset: 4x4x4 tiles (64 samples, 4 lines), 32 kB depth cache of whole tiles",
+         json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
+              {"codec", {{"name", "depth_offset"}, {"placement", "post"}}}}},
+        {"paper1_do_pre", "Paper I pre-cache depth offset (brute force): compressed tiles in a 32 kB cache of 64 B lines",
+         json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
+              {"codec", {{"name", "depth_offset"}, {"placement", "pre"}}}}},
+        {"paper1_do_opportunistic", "Paper I pre-cache opportunistic depth offset: references grown from the HiZ triangle bounds",
+         json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
+              {"codec", {{"name", "depth_offset"}, {"placement", "pre"}, {"depth_offset", {{"update", "opportunistic"}}}}}}},
+        {"paper1_combined_pre", "Paper I pre-cache combined codec: plane encoding (4 planes) at 25%, depth offset at 50%",
+         json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
+              {"codec", {{"name", "combined"}, {"placement", "pre"}, {"plane", {{"max_planes", 4}}}}}}},
+        {"paper1_combined_post", "Paper I post-cache combined codec: whole tiles cached uncompressed, functions kept beside them, compressed on eviction",
+         json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
+              {"codec", {{"name", "combined"}, {"placement", "post"}, {"plane", {{"max_planes", 4}}}}}}},
+        {"paper1_hybrid", "Paper I hybrid: opportunistic depth offset pre-cache, brute force on eviction of a wholly cached RAW tile",
+         json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
+              {"codec", {{"name", "depth_offset"}, {"placement", "hybrid"}}}}},
+        {"paper2_aham11", "Paper II: AHAM11 post-cache on 8x8x4 tiles (4 spp, 16 lines a tile)",
+         json{{"raster", {{"tile_width", 8}, {"tile_height", 8}, {"tile_samples", 0}}},
+              {"codec", {{"name", "aham11"}, {"placement", "post"}}}}},
+        {"paper2_aham11_do", "Paper II: AHAM11 + depth offset post-cache on 8x8x4 tiles (4 spp)",
+         json{{"raster", {{"tile_width", 8}, {"tile_height", 8}, {"tile_samples", 0}}},
+              {"codec", {{"name", "aham11_do"}, {"placement", "post"}}}}},
+        {"paper3_gpe", "Paper III: GPE pre-cache on 16x16x1 tiles (4 spp, 16 lines a tile)",
+         json{{"raster", {{"tile_width", 16}, {"tile_height", 16}, {"tile_samples", 1}}},
+              {"codec", {{"name", "gpe"}, {"placement", "pre"}}}}},
+        {"paper3_gpe_16spp", "Paper III: GPE pre-cache on 8x8x4 tiles at 16 spp (time strata, 16 lines a tile)",
+         json{{"scene", {{"spp", 16}}},
+              {"raster", {{"tile_width", 8}, {"tile_height", 8}, {"tile_samples", 4}, {"tile_split", "time"}}},
+              {"codec", {{"name", "gpe"}, {"placement", "pre"}}}}},
+        {"paper3_do", "Paper III's depth offset comparison: DO pre-cache on 16x16x1 tiles (4 spp)",
+         json{{"raster", {{"tile_width", 16}, {"tile_height", 16}, {"tile_samples", 1}}},
+              {"codec", {{"name", "depth_offset"}, {"placement", "pre"}}}}},
         {"functional", "untimed functional mode: same depth buffer and byte counts, no simulated time",
          json{{"timing", {{"mode", "functional"}}}}},
     };
