@@ -63,7 +63,15 @@ std::unique_ptr<TileCodec> make_codec(const CodecOptions& opt) {
     }
     if (opt.name == "depth_offset") {
         if (opt.do_ref_bits != 16 && opt.do_ref_bits != 32) return nullptr;  // Paper I: 16; full precision: 32
-        return std::make_unique<DepthOffsetCodec>(opt.do_ref_bits, opt.do_opportunistic);
+        if (opt.do_max_percent >= 100) return std::make_unique<DepthOffsetCodec>(opt.do_ref_bits, opt.do_opportunistic);
+        // Paper I's depth offset configuration: only the 25% and 50% modes (6- and
+        // 14-bit residuals at 8x8 samples); a one-member composite caps the lines.
+        std::vector<CompositeMember> ms;
+        CompositeMember dm = CompositeMember::by_lines(
+            std::make_unique<DepthOffsetCodec>(opt.do_ref_bits, opt.do_opportunistic), 31, opt.do_max_percent);
+        dm.line_indexed_mode = 1;
+        ms.push_back(std::move(dm));
+        return std::make_unique<CompositeCodec>("depth_offset", std::move(ms));
     }
     if (opt.name == "aham11") return std::make_unique<Aham11Codec>();
     if (opt.name == "anchor") return std::make_unique<AnchorCodec>();

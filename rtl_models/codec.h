@@ -130,6 +130,7 @@ struct CodecOptions {
     std::string name = "raw";      // raw | depth_offset | plane | combined | anchor | aham11 | gpe | ...
     bool do_opportunistic = false; // depth offset: grow refs from HiZ bounds (Paper I §3.2.2)
     uint32_t do_ref_bits = 16;     // depth offset refs: 16 (Paper I) or 32 (full precision)
+    uint32_t do_max_percent = 100; // depth offset: largest mode, % of the raw lines (Paper I: 50)
     uint32_t pe_max_planes = 4;    // plane encoding: planes the format holds
 };
 

@@ -76,14 +76,21 @@ def pct(a, b):
 
 
 # Paper I: 8x8-sample tiles, 512-bit lines (4 lines a raw tile): 4x4 pixels at 4 spp.
-P1_TILE = ["raster.tile_width=4", "raster.tile_height=4", "scene.spp=4"]
+# A hashed set index (cache.depth.set_index=xor) for every placement: with the
+# modulo index a pre-cache codec's compressed tiles crowd into a fraction of
+# the sets (docs/ARCHITECTURE.md); the "modulo" column shows what that costs.
+P1_TILE = ["raster.tile_width=4", "raster.tile_height=4", "scene.spp=4", "cache.depth.set_index=xor"]
+# Paper I's depth offset has the 25% and 50% modes only (6- and 14-bit residuals).
+DO50 = "codec.depth_offset.max_percent=50"
 P1_CONFIGS = [
     ("RAW", ["codec.name=raw"]),
-    ("Post DO", ["codec.name=depth_offset", "codec.placement=post"]),
-    ("Pre DO", ["codec.name=depth_offset", "codec.placement=pre"]),
+    ("Post DO", ["codec.name=depth_offset", "codec.placement=post", DO50]),
+    ("Pre DO", ["codec.name=depth_offset", "codec.placement=pre", DO50]),
     ("Pre DO opportunistic", ["codec.name=depth_offset", "codec.placement=pre",
-                              "codec.depth_offset.update=opportunistic"]),
-    ("Hybrid DO", ["codec.name=depth_offset", "codec.placement=hybrid"]),
+                              "codec.depth_offset.update=opportunistic", DO50]),
+    ("Hybrid DO", ["codec.name=depth_offset", "codec.placement=hybrid", DO50]),
+    ("Pre DO, modulo index", ["codec.name=depth_offset", "codec.placement=pre", DO50,
+                              "cache.depth.set_index=modulo"]),
     ("Post C", ["codec.name=combined", "codec.placement=post"]),
     ("Pre C", ["codec.name=combined", "codec.placement=pre"]),
 ]

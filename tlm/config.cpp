@@ -26,7 +26,7 @@ json default_config_json() {
         {"codec",
          {{"name", c.codec.name},
           {"placement", c.codec.placement},
-          {"depth_offset", {{"update", c.codec.do_update}, {"ref_bits", c.codec.do_ref_bits}}},
+          {"depth_offset", {{"update", c.codec.do_update}, {"ref_bits", c.codec.do_ref_bits}, {"max_percent", c.codec.do_max_percent}}},
           {"plane", {{"max_planes", c.codec.pe_max_planes}}},
           {"compress_cycles", c.codec.compress_cycles},
           {"compress_interval_cycles", c.codec.compress_interval_cycles},
@@ -235,6 +235,7 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.codec.do_ref_bits = uint32_t(r.u("codec.depth_offset.ref_bits", 16, 32));
     if (c.codec.do_ref_bits != 16 && c.codec.do_ref_bits != 32)
         throw input_error(file, "codec.depth_offset.ref_bits", "must be 16 or 32");
+    c.codec.do_max_percent = uint32_t(r.u("codec.depth_offset.max_percent", 1, 100));
     c.codec.pe_max_planes = uint32_t(r.u("codec.plane.max_planes", 1, 8));
     c.codec.compress_cycles = uint32_t(r.u("codec.compress_cycles", 0, 100000));
     c.codec.compress_interval_cycles = uint32_t(r.u("codec.compress_interval_cycles", 0, 100000));
@@ -406,13 +407,13 @@ const std::vector<Preset>& presets() {
         // scene's sample pattern (8x8 pixels at 1 spp would change the image).
         {"paper1_do_post", "Paper I post-cache depth offset: 4x4x4 tiles (64 samples, 4 lines), 32 kB depth cache of whole tiles",
          json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
-              {"codec", {{"name", "depth_offset"}, {"placement", "post"}}}}},
+              {"codec", {{"name", "depth_offset"}, {"placement", "post"}, {"depth_offset", {{"max_percent", 50}}}}}}},
         {"paper1_do_pre", "Paper I pre-cache depth offset (brute force): compressed tiles in a 32 kB cache of 64 B lines",
          json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
-              {"codec", {{"name", "depth_offset"}, {"placement", "pre"}}}}},
+              {"codec", {{"name", "depth_offset"}, {"placement", "pre"}, {"depth_offset", {{"max_percent", 50}}}}}}},
         {"paper1_do_opportunistic", "Paper I pre-cache opportunistic depth offset: references grown from the HiZ triangle bounds",
          json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
-              {"codec", {{"name", "depth_offset"}, {"placement", "pre"}, {"depth_offset", {{"update", "opportunistic"}}}}}}},
+              {"codec", {{"name", "depth_offset"}, {"placement", "pre"}, {"depth_offset", {{"update", "opportunistic"}, {"max_percent", 50}}}}}}},
         {"paper1_combined_pre", "Paper I pre-cache combined codec: plane encoding (4 planes) at 25%, depth offset at 50%",
          json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
               {"codec", {{"name", "combined"}, {"placement", "pre"}, {"plane", {{"max_planes", 4}}}}}}},
@@ -421,7 +422,7 @@ const std::vector<Preset>& presets() {
               {"codec", {{"name", "combined"}, {"placement", "post"}, {"plane", {{"max_planes", 4}}}}}}},
         {"paper1_hybrid", "Paper I hybrid: opportunistic depth offset pre-cache, brute force on eviction of a wholly cached RAW tile",
          json{{"raster", {{"tile_width", 4}, {"tile_height", 4}}}, {"cache", {{"depth", {{"size_kb", 32}}}}},
-              {"codec", {{"name", "depth_offset"}, {"placement", "hybrid"}}}}},
+              {"codec", {{"name", "depth_offset"}, {"placement", "hybrid"}, {"depth_offset", {{"max_percent", 50}}}}}}},
         {"paper2_aham11", "Paper II: AHAM11 post-cache on 8x8x4 tiles (4 spp, 16 lines a tile)",
          json{{"raster", {{"tile_width", 8}, {"tile_height", 8}, {"tile_samples", 0}}},
               {"codec", {{"name", "aham11"}, {"placement", "post"}}}}},
@@ -437,7 +438,7 @@ const std::vector<Preset>& presets() {
               {"codec", {{"name", "gpe"}, {"placement", "pre"}}}}},
         {"paper3_do", "Paper III's depth offset comparison: DO pre-cache on 16x16x1 tiles (4 spp)",
          json{{"raster", {{"tile_width", 16}, {"tile_height", 16}, {"tile_samples", 1}}},
-              {"codec", {{"name", "depth_offset"}, {"placement", "pre"}}}}},
+              {"codec", {{"name", "depth_offset"}, {"placement", "pre"}, {"depth_offset", {{"max_percent", 50}}}}}}},
         {"functional", "untimed functional mode: same depth buffer and byte counts, no simulated time",
          json{{"timing", {{"mode", "functional"}}}}},
     };

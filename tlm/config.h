@@ -36,6 +36,7 @@ struct Config {
         std::string placement = "post";    // pre | post | hybrid (Paper I; tlm/codec_unit.h)
         std::string do_update = "brute";   // codec.depth_offset.update: brute | opportunistic (Paper I §3.2)
         uint32_t do_ref_bits = 16;         // codec.depth_offset.ref_bits: 16 (Paper I) | 32
+        uint32_t do_max_percent = 100;  // codec.depth_offset.max_percent: largest DO mode, % of raw lines
         uint32_t pe_max_planes = 4;        // codec.plane.max_planes
         // Latency (cycles from start to result) and throughput (cycles between
         // tile starts) of the compressor and the decompressor.
@@ -46,6 +47,7 @@ struct Config {
             o.name = name;
             o.do_opportunistic = do_update == "opportunistic" || placement == "hybrid";
             o.do_ref_bits = do_ref_bits;
+            o.do_max_percent = do_max_percent;
             o.pe_max_planes = pe_max_planes;
             return o;
         }

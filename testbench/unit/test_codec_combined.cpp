@@ -118,3 +118,41 @@ TEST(CombinedCodec, DecoderRejectsModesItDoesNotHave) {
 
 }  // namespace
 }  // namespace stochz
+
+namespace stochz {
+namespace {
+
+// codec.depth_offset.max_percent: Paper I's depth offset stops at 50% (the 6-
+// and 14-bit modes of an 8x8-sample tile); a tile that needs 22-bit residuals
+// (3 of 4 lines) compresses without the cap and goes RAW with it.
+TEST(DepthOffsetCap, FiftyPercentDropsTheThreeLineMode) {
+    Tile t;
+    std::mt19937 rng(3);
+    for (uint32_t i = 0; i < Tile::kN; ++i) t.words[i] = 0x200000u + rng() % (1u << 20);  // needs > 14 bits
+    CodecOptions o;
+    o.name = "depth_offset";
+    std::vector<uint8_t> bytes(t.ctx.raw_lines() * kLineBytes);
+    TileSamples in;
+    in.words = t.words.data();
+    auto full = make_codec(o);
+    CompressResult r = full->compress(t.ctx, in, bytes.data());
+    ASSERT_TRUE(r.ok);
+    EXPECT_EQ(r.lines, 3u);
+    o.do_max_percent = 50;
+    auto capped = make_codec(o);
+    EXPECT_STREQ(capped->name(), "depth_offset");
+    EXPECT_FALSE(capped->compress(t.ctx, in, bytes.data()).ok);
+    // Within the cap it is the same codec: 14-bit residuals in 2 lines, lossless.
+    for (uint32_t i = 0; i < Tile::kN; ++i) t.words[i] = 0x200000u + rng() % (1u << 13);
+    r = capped->compress(t.ctx, in, bytes.data());
+    ASSERT_TRUE(r.ok);
+    EXPECT_EQ(r.lines, 2u);
+    std::vector<uint32_t> back(Tile::kN);
+    TileSamples out;
+    out.words = back.data();
+    ASSERT_TRUE(capped->decompress(t.ctx, bytes.data(), r.lines, r.mode, out));
+    EXPECT_EQ(back, t.words);
+}
+
+}  // namespace
+}  // namespace stochz
