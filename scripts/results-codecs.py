@@ -157,15 +157,23 @@ def paper2(r):
         for _, t in setups:
             for c in [("RAW", "raw")] + codecs:
                 r.submit(s, t + [f"codec.name={c[1]}", "codec.placement=post"])
+    # Post-cache RAW: the same whole-tile cache organisation with a codec that
+    # never compresses (depth offset capped at 1% of the lines), the baseline
+    # Paper II's post-cache codecs are measured against.
+    whole = ["codec.name=depth_offset", "codec.placement=post", "codec.depth_offset.max_percent=1"]
     rows = []
     for s in P2_SCENES:
         for tn, t in setups:
             raw = depth_bytes(r.get(s, t + ["codec.name=raw", "codec.placement=post"]))
-            row = [os.path.basename(s), tn, f"{raw / 1e6:.2f} MB"]
+            wraw = depth_bytes(r.get(s, t + whole))
+            row = [os.path.basename(s), tn, f"{raw / 1e6:.2f} MB", pct(wraw, raw)]
             for _, c in codecs:
-                row.append(pct(depth_bytes(r.get(s, t + [f"codec.name={c}", "codec.placement=post"])), raw))
+                b = depth_bytes(r.get(s, t + [f"codec.name={c}", "codec.placement=post"]))
+                row.append(f"{pct(b, raw)} ({pct(b, wraw)})")
             rows.append(row)
-    print(table(["scene", "tiles", "RAW bytes"] + [n for n, _ in codecs], rows))
+    print("Each codec: bytes relative to RAW per line (our default organisation), and in parentheses")
+    print("relative to RAW in the same whole-tile post-cache organisation.\n")
+    print(table(["scene", "tiles", "RAW bytes (per line)", "RAW, whole tiles"] + [n for n, _ in codecs], rows))
     print()
 
 
