@@ -92,6 +92,7 @@ void CacheBlock::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) 
             ++evictions_;
             // Posted write-back; the fill waits only for the bus slot ordering.
             if (v.dirty) wb_done = write_back(v.addr, model_.data(slot), t);
+            if (evict_listener_) evict_listener_(v.addr, model_.line_bytes(), t);
         }
         // A read needs the line; so does a write that covers only part of it.
         if (gp.is_read() || model_.line_bytes() > kLineBytes)

@@ -61,6 +61,13 @@ public:
     // line elsewhere itself (then no write-back), with `done` its completion.
     using EvictHook = std::function<bool(uint64_t addr, const uint8_t* data, const sc_time& at, sc_time& done)>;
     void set_evict_hook(EvictHook h) { evict_hook_ = std::move(h); }
+    // Told of every capacity eviction (a dirty victim written back or taken by
+    // the hook, or a clean victim dropped) with the victim line's address and
+    // the time it leaves; it only observes (HiZ feedback on eviction). Not
+    // called by flush() or drop(): the line leaves at the frame's end or is
+    // discarded by its owner, no victim of replacement.
+    using EvictListener = std::function<void(uint64_t line_addr, uint32_t line_bytes, const sc_time& at)>;
+    void set_evict_listener(EvictListener l) { evict_listener_ = std::move(l); }
     // The 64-byte sector at addr if cached (no time, no replacement change).
     bool peek(uint64_t addr, uint8_t* sector) const;
     // Discards the line holding addr without writing it back (its data is dead).
@@ -91,6 +98,7 @@ private:
              hooked_ = 0;
     bool whole_line_memory_ = false;
     EvictHook evict_hook_;
+    EvictListener evict_listener_;
     tlm::tlm_generic_payload mem_gp_;
 };
 

@@ -22,7 +22,8 @@ json default_config_json() {
         {"hiz", {{"algorithm", c.hiz.algorithm}, {"latency_cycles", c.hiz.latency_cycles},
                  {"zmask_layers", c.hiz.zmask_layers}, {"zmask_samples", c.hiz.zmask_samples},
                  {"feedback_latency_ns", c.hiz.feedback_latency_ns},
-                 {"feedback_delay_tiles", c.hiz.feedback_delay_tiles}}},
+                 {"feedback_delay_tiles", c.hiz.feedback_delay_tiles},
+                 {"feedback_trigger", c.hiz.feedback_trigger}}},
         {"codec",
          {{"name", c.codec.name},
           {"placement", c.codec.placement},
@@ -226,6 +227,10 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.hiz.feedback_delay_tiles = r.u("hiz.feedback_delay_tiles", 0, uint64_t(1) << 40);
     if (c.hiz.feedback_delay_tiles && c.hiz.algorithm != "feedback")
         throw input_error(file, "hiz.feedback_delay_tiles", "is only used by hiz.algorithm=feedback (got " + c.hiz.algorithm + ")");
+    c.hiz.feedback_trigger = r.s("hiz.feedback_trigger", {"update", "eviction"}, {"update", "eviction"});
+    if (c.hiz.feedback_trigger == "eviction" && c.hiz.algorithm != "feedback" && c.hiz.algorithm != "instant_feedback")
+        throw input_error(file, "hiz.feedback_trigger",
+                          "eviction is only used by hiz.algorithm=feedback or instant_feedback (got " + c.hiz.algorithm + ")");
     if (c.hiz.algorithm == "packed_zmask" && c.hiz.zmask_layers != 2)
         throw input_error(file, "hiz.zmask_layers", "PACKED ZMASK has two layers (its 128-bit tile has room for three values)");
     c.hiz.zmask_samples = uint32_t(r.u("hiz.zmask_samples", 16, 128));

@@ -25,6 +25,8 @@ DepthUnit::DepthUnit(sc_module_name name, const Config& cfg, const MemoryMap& ma
     tiles_in.on_receive([this](TileTxn& t, sc_time& d) { on_tile(t, d); });
     feedback_ = cfg.hiz.algorithm == "instant_feedback" || cfg.hiz.algorithm == "feedback";
     feedback_latency_ = cfg.hiz.algorithm == "feedback" ? sc_time(cfg.hiz.feedback_latency_ns, SC_NS) : SC_ZERO_TIME;
+    on_eviction_ = feedback_ && cfg.hiz.feedback_trigger == "eviction";
+    if (on_eviction_) unsent_.resize(map.tile_count);
     if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
     opportunistic_ = cfg.codec.options().do_opportunistic;
     headers_shared_ = cfg.codec.compressing();
@@ -225,14 +227,15 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
     delay = timed_ ? accepted - now : SC_ZERO_TIME;
 }
 
-void DepthUnit::send_feedback(const TileTxn& t, bool whole, const uint8_t* held, const sc_time& done, const sc_time& now) {
+void DepthUnit::tile_bounds(const TileTxn& t, bool whole, const uint8_t* held, uint32_t& lo, uint32_t& hi) {
     // The tile's exact bounds after this triangle: the lines this tile
     // access did not hold are read with debug transport (the depth unit
     // knows the whole tile, as Paper IV's tile cache does; no traffic).
     const uint32_t lines = uint32_t(geo_.samples_per_tile()) * 4 / kLineBytes;
     constexpr uint32_t kSamplesPerLine = kLineBytes / 4;
     const uint64_t base = map_.tile_addr(t.tile_index);
-    uint32_t lo = UINT32_MAX, hi = 0;
+    lo = UINT32_MAX;
+    hi = 0;
     uint8_t line_buf[kLineBytes];
     for (uint32_t l = 0; l < lines; ++l) {
         const uint32_t* w = &words_[l * kSamplesPerLine];
@@ -247,11 +250,47 @@ void DepthUnit::send_feedback(const TileTxn& t, bool whole, const uint8_t* held,
             hi = std::max(hi, k);
         }
     }
+}
+
+void DepthUnit::send_feedback(const TileTxn& t, bool whole, const uint8_t* held, const sc_time& done, const sc_time& now) {
+    uint32_t lo, hi;
+    tile_bounds(t, whole, held, lo, hi);
+    if (on_eviction_) {
+        // Held until the depth cache evicts a line of the tile. A later
+        // update replaces them: the message always names the last triangle
+        // that wrote the tile, so HiZ's stale rule (drop it if a raising
+        // triangle passed HiZ since) stays exact.
+        unsent_[t.tile_index] = {true, lo, hi, t.triangle_id, done};
+        return;
+    }
     FeedbackTxn fb;
     fb.msg = FeedbackMessage{t.tile_index, lo, hi, t.triangle_id};
     sc_time d = timed_ ? done + feedback_latency_ - now : SC_ZERO_TIME;
     feedback_out.send(fb, d);
     ++feedback_sent_;
+}
+
+void DepthUnit::on_depth_evict(uint64_t line_addr, uint32_t line_bytes, const sc_time& at) {
+    ++evictions_seen_;
+    const uint64_t end = map_.depth_base + map_.tile_count * map_.tile_bytes;
+    if (line_addr < map_.depth_base || line_addr >= end) return;
+    // A line is part of one tile, or (post-cache placement, or lines longer
+    // than a tile) holds whole tiles.
+    const uint64_t first = (line_addr - map_.depth_base) / map_.tile_bytes;
+    const uint64_t last = std::min(map_.tile_count, (line_addr + line_bytes - map_.depth_base + map_.tile_bytes - 1) / map_.tile_bytes);
+    const sc_time now = sc_time_stamp();
+    for (uint64_t tile = first; tile < last; ++tile) {
+        UnsentBounds& u = unsent_[tile];
+        if (!u.valid) continue;  // not written since its last message (or never this frame)
+        u.valid = false;
+        FeedbackTxn fb;
+        fb.msg = FeedbackMessage{uint32_t(tile), u.lo, u.hi, u.triangle_id};
+        // A line may leave while the tile's last update is still in flight
+        // (tiles overlap): the bounds exist once that update is done.
+        sc_time d = timed_ ? max_t(at, u.done) + feedback_latency_ - now : SC_ZERO_TIME;
+        feedback_out.send(fb, d);
+        ++feedback_sent_;
+    }
 }
 
 void DepthUnit::report(nlohmann::json& st) const {
@@ -267,6 +306,12 @@ void DepthUnit::report(nlohmann::json& st) const {
     st["ztest.header_writes"] = header_writes_;
     st["ztest.interlock_stalls"] = interlock_stalls_;
     st["ztest.feedback_sent"] = feedback_sent_;
+    if (on_eviction_) {
+        uint64_t unsent = 0;
+        for (const UnsentBounds& u : unsent_) unsent += u.valid;
+        st["ztest.feedback_depth_cache_evictions"] = evictions_seen_;
+        st["ztest.feedback_unsent_at_end"] = unsent;  // tiles still in the cache at the frame's end
+    }
     if (codec_) {
         st["ztest.tiles_loaded_compressed"] = tiles_loaded_;
         st["ztest.tiles_stored_via_codec"] = tiles_stored_;

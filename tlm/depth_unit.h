@@ -59,12 +59,17 @@ public:
     void attach_codec(CodecUnit* codec);
     // Post-cache function codec: each triangle's function is merged at the codec.
     void attach_post_function_codec(CodecUnit* codec);
+    // hiz.feedback_trigger=eviction: the depth cache evicted the line at
+    // [line_addr, +line_bytes) at `at`; each depth tile in it that was written
+    // since its last message sends its exact bounds to HiZ now.
+    void on_depth_evict(uint64_t line_addr, uint32_t line_bytes, const sc_core::sc_time& at);
 
 private:
     void on_tile(TileTxn& t, sc_time& delay);
     sc_time line_access(tlm_utils::simple_initiator_socket<DepthUnit>& port, tlm::tlm_command cmd,
                         uint64_t addr, uint8_t* data, const sc_time& at);
     // The exact [lo, hi] keys of the tile after this access, for feedback.
+    void tile_bounds(const TileTxn& t, bool whole, const uint8_t* held, uint32_t& lo, uint32_t& hi);
     void send_feedback(const TileTxn& t, bool whole, const uint8_t* held, const sc_time& done, const sc_time& now);
 
     const SamplePattern& pattern_;
@@ -83,6 +88,14 @@ private:
     bool feedback_ = false;
     sc_time feedback_latency_;
     uint64_t feedback_sent_ = 0;
+    // hiz.feedback_trigger=eviction: per depth tile, the bounds after its last
+    // update that wrote samples, not yet sent (the tile is unchanged since, so
+    // they are its exact bounds at any later eviction), its triangle, and when
+    // that update completed (its bounds are not known before).
+    struct UnsentBounds { bool valid = false; uint32_t lo = 0, hi = 0, triangle_id = 0; sc_time done; };
+    bool on_eviction_ = false;
+    std::vector<UnsentBounds> unsent_;
+    uint64_t evictions_seen_ = 0;
     int trace_ = -1;
     uint64_t tiles_ = 0, tested_ = 0, passed_ = 0, written_ = 0;
     uint64_t lines_read_ = 0, lines_written_ = 0, lines_write_only_ = 0, tiles_cleared_ = 0;

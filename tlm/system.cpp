@@ -151,6 +151,10 @@ struct Top : sc_module {
         hiz.to_cache.bind(hiz_cache.target);
         depth_unit.to_depth_cache.bind(depth_cache.target);
         depth_unit.to_tile_table.bind(tile_table_cache.target);
+        if (cfg.hiz.feedback_trigger == "eviction")
+            depth_cache.set_evict_listener([this](uint64_t addr, uint32_t bytes, const sc_time& at) {
+                depth_unit.on_depth_evict(addr, bytes, at);
+            });
         // The codec's placement (tlm/codec_unit.h): below the depth cache
         // (none, post) or between the depth unit and the cache (pre, hybrid).
         if (codec.pre_cache()) {
