@@ -139,3 +139,9 @@ for spc in 32 4 1; do
   run fol_s$spc foliage hiz.algorithm=feedback hiz.feedback_latency_ns=0 shader.samples_per_cycle=$spc
   prow fol_s$spc foliage "shader.samples_per_cycle=$spc (late-Z leaves)" fol_o fol_f
 done
+for kb in 32 2; do  # hiz.feedback_trigger: a message per tile update vs per depth-cache eviction of the tile
+  for trig in update eviction; do
+    run lt_tr$trig$kb large_terrain hiz.algorithm=feedback hiz.feedback_latency_ns=0 hiz.feedback_trigger=$trig cache.depth.size_kb=$kb
+    prow lt_tr$trig$kb large_terrain "hiz.feedback_trigger=$trig, cache.depth.size_kb=$kb ($(get lt_tr$trig$kb .hiz.feedback_messages) messages)" lt_oracle lt_forward
+  done
+done
