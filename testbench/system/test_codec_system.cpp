@@ -216,7 +216,7 @@ TEST(CodecSystem, PreCacheBeatsPostCacheAtASmallCache) {
         std::printf("[measured] default 4x4x4, 2 kB depth cache%s: post-cache DO %llu depth bytes, pre-cache %llu (%.1f%%)\n",
                     c, (unsigned long long)a, (unsigned long long)b, 100.0 * double(b) / double(a));
         EXPECT_LT(b, a) << c;
-        if (std::string(c).find("ways=4") == std::string::npos) EXPECT_LT(double(b), 0.95 * double(a)) << c;
+        if (std::string(c).find("ways=4") == std::string::npos) { EXPECT_LT(double(b), 0.95 * double(a)) << c; }
         // Pre-cache works the codec harder (Paper I Fig. 7).
         EXPECT_GT(pre.stats["codec"]["compress_calls"].get<uint64_t>(), post.stats["codec"]["compress_calls"].get<uint64_t>());
         EXPECT_GT(pre.stats["codec"]["decompress_calls"].get<uint64_t>(), post.stats["codec"]["decompress_calls"].get<uint64_t>());

@@ -342,7 +342,7 @@ TEST(TimingModes, BandwidthBoundFrameSaturatesTheBus) {
         EXPECT_GE(t, transfer_ns) << bpc;
         EXPECT_DOUBLE_EQ(r.stats["memory"]["bus_busy_ns"].get<double>(), transfer_ns) << bpc;
         const double busy = r.stats["memory"]["bus_busy_ns"].get<double>() / t;
-        if (bpc == 32) EXPECT_LT(busy, 0.5) << "the default bus is not the bottleneck";
+        if (bpc == 32) { EXPECT_LT(busy, 0.5) << "the default bus is not the bottleneck"; }
         // The same arrivals served in time order (AtMemoryBus's rule) are work-conserving:
         // with equal slots no schedule waits less in total or ends earlier than that.
         const auto& o = r.stats["memory"]["bus_order"];
@@ -350,7 +350,7 @@ TEST(TimingModes, BandwidthBoundFrameSaturatesTheBus) {
         EXPECT_LE(o["last_slot_end_ns_time_ordered"].get<double>(), o["last_slot_end_ns_booked"].get<double>()) << bpc;
         EXPECT_GT(o["out_of_order"].get<uint64_t>(), 0u) << "decoupled blocks reach the bus out of time order";
         EXPECT_LE(o["last_slot_end_ns_booked"].get<double>(), t);
-        if (bpc == 1) EXPECT_GT(busy, 0.6);
+        if (bpc == 1) { EXPECT_GT(busy, 0.6); }
     }
     // Without memory latency the HiZ unit's in-order cache misses stop
     // throttling the stream and the bus is the only limit: busy ~93% measured.
