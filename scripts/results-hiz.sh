@@ -142,6 +142,7 @@ done
 for kb in 32 2; do  # hiz.feedback_trigger: a message per tile update vs per depth-cache eviction of the tile
   for trig in update eviction; do
     run lt_tr$trig$kb large_terrain hiz.algorithm=feedback hiz.feedback_latency_ns=0 hiz.feedback_trigger=$trig cache.depth.size_kb=$kb
-    prow lt_tr$trig$kb large_terrain "hiz.feedback_trigger=$trig, cache.depth.size_kb=$kb ($(get lt_tr$trig$kb .hiz.feedback_messages) messages)" lt_oracle lt_forward
+    f=lt_forward; [ "$kb" = 32 ] || f=lt_pc${kb}_f  # FORWARD with the same depth cache
+    prow lt_tr$trig$kb large_terrain "hiz.feedback_trigger=$trig, cache.depth.size_kb=$kb ($(get lt_tr$trig$kb .hiz.feedback_messages) messages)" lt_oracle $f
   done
 done
