@@ -453,7 +453,7 @@ CompressResult Aham11Codec::compress(const TileContext& ctx, TileSamples& in, ui
     const uint32_t N = bestN;
     const int k = residual_bits(ns, N, b0, b1);
     const Predictor* pr[2] = {b1 < 0 ? &whole[b0].p : &lay[0][b0].p, b1 < 0 ? nullptr : &lay[1][b1].p};
-    PackedBitWriter bw(out, N * kLineBytes);
+    BitWriter bw(out, N * kLineBytes);
     for (int l = 0; l < (b1 < 0 ? 1 : 2); ++l) {
         bw.put(pr[l]->a, 32);
         const int nq = pr[l]->pred == PatchXYT ? 7 : 3;
@@ -496,7 +496,7 @@ bool Aham11Codec::decompress(const TileContext& ctx, const uint8_t* in, uint32_t
     // that: any N with k >= 1 decodes.
     if (!coords(ctx)) return false;
     const uint32_t kmax = key_max(ctx.format);
-    PackedBitReader br(in, lines * kLineBytes);
+    BitReader br(in, lines * kLineBytes);
     Predictor pr[2];
     pr[0].pred = p0;
     pr[1].pred = p1 < 0 ? 0 : p1;
@@ -523,11 +523,7 @@ bool Aham11Codec::decompress(const TileContext& ctx, const uint8_t* in, uint32_t
         if (out.words[i] == ctx.clear_word) return false;  // cleared samples use the clear code
     }
     if (br.overrun()) return false;
-    const uint64_t total = uint64_t(lines) * kLineBytes * 8;
-    while (br.bits_read() < total) {
-        const uint32_t chunk = uint32_t(std::min<uint64_t>(32, total - br.bits_read()));
-        if (br.get(chunk) != 0) return false;
-    }
+    if (!br.rest_is_zero()) return false;  // the encoder leaves the padding zero
     return true;
 }
 

@@ -159,7 +159,7 @@ CompressResult AnchorCodec::compress(const TileContext& ctx, TileSamples& in, ui
     if (planes == 1) std::fill(sel.begin(), sel.end(), 0);
     const int k = residual_bits(S, L, planes);
     const uint32_t ib = bit_length(S > 1 ? S - 1 : 0);
-    PackedBitWriter bw(out, L * kLineBytes);
+    BitWriter bw(out, L * kLineBytes);
     bw.put(planes - 1, 1);
     for (uint32_t p = 0; p < planes; ++p) {
         bw.put(pl[p].anchor, ib);
@@ -191,7 +191,7 @@ bool AnchorCodec::decompress(const TileContext& ctx, const uint8_t* in, uint32_t
     last_samples_ = S;
     if (mode == 0 || mode > max_mode(ctx) || lines != mode) return false;
     const uint32_t kmax = key_max(ctx.format);
-    PackedBitReader br(in, lines * kLineBytes);
+    BitReader br(in, lines * kLineBytes);
     const uint32_t planes = br.get(1) + 1;
     const int k = residual_bits(S, lines, planes);
     if (k < 1) return false;
@@ -223,11 +223,7 @@ bool AnchorCodec::decompress(const TileContext& ctx, const uint8_t* in, uint32_t
         if (out.words[i] == ctx.clear_word) return false;
     }
     if (br.overrun()) return false;
-    const uint64_t total = uint64_t(lines) * kLineBytes * 8;
-    while (br.bits_read() < total) {
-        const uint32_t chunk = uint32_t(std::min<uint64_t>(32, total - br.bits_read()));
-        if (br.get(chunk) != 0) return false;
-    }
+    if (!br.rest_is_zero()) return false;  // the encoder leaves the padding zero
     return true;
 }
 

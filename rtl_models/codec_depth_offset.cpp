@@ -121,7 +121,7 @@ CompressResult DepthOffsetCodec::compress_with_refs(const TileContext& ctx, cons
     }
     if (L == 0) return res;
 
-    PackedBitWriter bw(out, L * kLineBytes);
+    BitWriter bw(out, L * kLineBytes);
     bw.put(qa, ref_bits_);
     bw.put(qb, ref_bits_);
     const uint64_t rmax = (uint64_t(1) << n) - 1;  // n <= 30 since L < raw_lines
@@ -203,7 +203,7 @@ bool DepthOffsetCodec::decompress(const TileContext& ctx, const uint8_t* in, uin
     const int n = residual_bits(S, lines, ref_bits_);
     if (n < 0) return false;
     const RefQuant rq(ctx.format, ref_bits_);
-    PackedBitReader br(in, lines * kLineBytes);
+    BitReader br(in, lines * kLineBytes);
     const uint32_t qa = br.get(ref_bits_), qb = br.get(ref_bits_);
     if (qa > rq.qmax || qb > rq.qmax) return false;
     const bool clears = qa > qb;
@@ -229,11 +229,7 @@ bool DepthOffsetCodec::decompress(const TileContext& ctx, const uint8_t* in, uin
     }
     if (br.overrun()) return false;
     // Padding must be zero (cheap integrity check; the encoder writes zeros).
-    const uint64_t total = uint64_t(lines) * kLineBytes * 8;
-    while (br.bits_read() < total) {
-        const uint32_t chunk = uint32_t(std::min<uint64_t>(32, total - br.bits_read()));
-        if (br.get(chunk) != 0) return false;
-    }
+    if (!br.rest_is_zero()) return false;  // the encoder leaves the padding zero
     out.refs_valid = any_value;  // an all-cleared tile has no meaningful refs
     out.ref_lo = zmin;
     out.ref_hi = zmax;

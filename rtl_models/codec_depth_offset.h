@@ -6,6 +6,7 @@
 // Tile-table mode = number of 64-byte lines L (1 .. min(raw_lines-1, 15));
 // n follows from the line budget. Layout and mode tables: docs/CODECS_SAMPLE.md.
 #pragma once
+#include "bit_io.h"
 #include "codec.h"
 
 namespace stochz {
@@ -19,73 +20,6 @@ inline uint32_t key_max(DepthFormat f) {
 }
 // Bits needed to hold v (0 for v == 0).
 inline uint32_t bit_length(uint64_t v) { return v ? 64u - uint32_t(__builtin_clzll(v)) : 0u; }
-
-// Byte-at-a-time versions of BitWriter/BitReader (bit_io.h) for the sample
-// codecs: the same LSB-first layout and overrun rules, ~8x fewer steps than
-// a loop per bit (a 256-sample tile is up to 8 kbit). Checked against
-// bit_io.h in test_codec_sample.cpp.
-class PackedBitWriter {
-public:
-    PackedBitWriter(uint8_t* buf, uint32_t bytes) : buf_(buf), cap_bits_(uint64_t(bytes) * 8) {
-        for (uint32_t i = 0; i < bytes; ++i) buf_[i] = 0;
-    }
-    ~PackedBitWriter() { flush(); }
-    // Appends the low `bits` bits of v (bits <= 32); false (nothing written) if it does not fit.
-    bool put(uint32_t v, uint32_t bits) {
-        if (pos_ + bits > cap_bits_) return false;
-        acc_ |= (uint64_t(v) & ((uint64_t(1) << bits) - 1)) << fill_;
-        fill_ += bits;
-        pos_ += bits;
-        while (fill_ >= 8) {
-            buf_[byte_++] = uint8_t(acc_);
-            acc_ >>= 8;
-            fill_ -= 8;
-        }
-        return true;
-    }
-    // Writes the partial last byte (also done on destruction).
-    void flush() {
-        if (fill_) buf_[byte_] = uint8_t(acc_);
-    }
-    uint64_t bits_written() const { return pos_; }
-
-private:
-    uint8_t* buf_;
-    uint64_t cap_bits_, pos_ = 0, acc_ = 0;
-    uint32_t fill_ = 0, byte_ = 0;
-};
-
-class PackedBitReader {
-public:
-    PackedBitReader(const uint8_t* buf, uint32_t bytes) : buf_(buf), cap_bits_(uint64_t(bytes) * 8) {}
-    // Reads `bits` bits (<= 32); past the end returns 0 and sets overrun(). Never
-    // touches a byte past the ones the read needs.
-    uint32_t get(uint32_t bits) {
-        if (pos_ + bits > cap_bits_) {
-            overrun_ = true;
-            pos_ = cap_bits_;
-            fill_ = 0;
-            return 0;
-        }
-        while (fill_ < bits) {
-            acc_ |= uint64_t(buf_[byte_++]) << fill_;
-            fill_ += 8;
-        }
-        const uint32_t v = uint32_t(acc_ & ((uint64_t(1) << bits) - 1));
-        acc_ >>= bits;
-        fill_ -= bits;
-        pos_ += bits;
-        return v;
-    }
-    bool overrun() const { return overrun_; }
-    uint64_t bits_read() const { return pos_; }
-
-private:
-    const uint8_t* buf_;
-    uint64_t cap_bits_, pos_ = 0, acc_ = 0;
-    uint32_t fill_ = 0, byte_ = 0;
-    bool overrun_ = false;
-};
 
 class DepthOffsetCodec : public TileCodec {
 public:

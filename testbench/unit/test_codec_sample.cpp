@@ -204,36 +204,6 @@ void fuzz_decoder(TileCodec& c, const Tile& t, uint32_t calls, uint64_t seed,
 
 }  // namespace
 
-// ============================ bit packing ============================
-
-TEST(SampleCodecBits, PackedWriterAndReaderMatchBitIo) {
-    // The byte-at-a-time packer the sample codecs use must lay bits out exactly as bit_io.h.
-    std::mt19937_64 rng(1);
-    for (int it = 0; it < 2000; ++it) {
-        const uint32_t bytes = 1 + uint32_t(rng() % 80);
-        std::vector<uint8_t> a(bytes, 0xee), b(bytes, 0x11);
-        std::vector<std::pair<uint32_t, uint32_t>> fields;
-        {
-            BitWriter wa(a.data(), bytes);
-            PackedBitWriter wb(b.data(), bytes);
-            for (int f = 0; f < 40; ++f) {
-                const uint32_t bits = uint32_t(rng() % 33), v = uint32_t(rng());
-                ASSERT_EQ(wa.put(v, bits), wb.put(v, bits));
-                ASSERT_EQ(wa.bits_written(), wb.bits_written());
-                fields.push_back({v, bits});
-            }
-        }
-        ASSERT_EQ(a, b);
-        BitReader ra(a.data(), bytes);
-        PackedBitReader rb(a.data(), bytes);
-        for (auto& f : fields) {
-            ASSERT_EQ(ra.get(f.second), rb.get(f.second));
-            ASSERT_EQ(ra.overrun(), rb.overrun());
-            ASSERT_EQ(ra.bits_read(), rb.bits_read());
-        }
-    }
-}
-
 // ============================ depth offset ============================
 
 TEST(DepthOffset, ResidualWidthsArePaperIs) {

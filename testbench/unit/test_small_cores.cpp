@@ -2,6 +2,7 @@
 // the depth unit's per-sample datapath against a plain loop, the hash.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "rtl_models/codec.h"
@@ -104,19 +105,22 @@ TEST(Hash, Fnv1a64KnownValues) {
 namespace stochz {
 namespace {
 
-// bit_io against a plain one-bit-at-a-time model of the documented order
-// (bit k of the stream is bit k % 8 of byte k / 8).
+// bit_io (the one bit packer every codec uses) against a plain
+// one-bit-at-a-time model of the documented order (bit k of the stream is
+// bit k % 8 of byte k / 8), on buffers of 1 to 80 bytes.
 TEST(BitIo, MatchesABitByBitModelAndReportsOverrun) {
     std::mt19937 rng(5);
-    for (int trial = 0; trial < 200; ++trial) {
-        std::vector<uint8_t> buf(64), model(64, 0);
-        BitWriter w(buf.data(), 64);
+    for (int trial = 0; trial < 2000; ++trial) {
+        const uint32_t bytes = 1 + rng() % 80, cap = bytes * 8;
+        std::vector<uint8_t> buf(bytes, 0xee), model(bytes, 0);
+        BitWriter w(buf.data(), bytes);
         std::vector<std::pair<uint32_t, uint32_t>> fields;
         uint64_t pos = 0;
         for (;;) {
             uint32_t bits = rng() % 33, v = rng();
             if (!w.put(v, bits)) {
-                EXPECT_GT(pos + bits, 512u);
+                EXPECT_GT(pos + bits, cap);
+                EXPECT_EQ(w.bits_written(), pos) << "a put that does not fit writes nothing";
                 break;
             }
             for (uint32_t i = 0; i < bits; ++i, ++pos)
@@ -124,11 +128,26 @@ TEST(BitIo, MatchesABitByBitModelAndReportsOverrun) {
             fields.push_back({bits == 32 ? v : v & ((1u << bits) - 1u), bits});
         }
         EXPECT_EQ(buf, model);
-        BitReader r(buf.data(), 64);
+        BitReader r(buf.data(), bytes);
         for (auto& f : fields) EXPECT_EQ(r.get(f.second), f.first);
         EXPECT_FALSE(r.overrun());
-        r.get(uint32_t(512 - r.bits_read()) + 1);
+        {
+            BitReader z(buf.data(), bytes);  // the writer zeroes what it did not write
+            for (uint64_t k = 0; k < pos; k += 32) z.get(uint32_t(std::min<uint64_t>(32, pos - k)));
+            EXPECT_TRUE(z.rest_is_zero());
+            EXPECT_FALSE(z.overrun());
+        }
+        if (pos < cap) {  // a set padding bit is seen
+            std::vector<uint8_t> dirty = buf;
+            dirty[bytes - 1] |= 0x80;
+            BitReader d(dirty.data(), bytes);
+            for (auto& f : fields) d.get(f.second);
+            EXPECT_FALSE(d.rest_is_zero());
+        }
+        r.get(uint32_t(cap - r.bits_read()) + 1);
         EXPECT_TRUE(r.overrun());
+        EXPECT_EQ(r.bits_read(), cap);
+        EXPECT_EQ(r.get(5), 0u) << "reads past the end return 0";
     }
 }
 
