@@ -134,7 +134,7 @@ struct CodecOptions {
     uint32_t pe_max_planes = 4;    // plane encoding: planes the format holds
 };
 
-// Codec by options; nullptr if not implemented.
+// Codec by options; nullptr for a name it does not know or options it does not take.
 std::unique_ptr<TileCodec> make_codec(const CodecOptions& opt);
 inline std::unique_ptr<TileCodec> make_codec(const std::string& name) {
     CodecOptions o;

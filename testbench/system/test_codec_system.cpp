@@ -29,9 +29,7 @@ uint64_t depth_bytes(const nlohmann::json& s) {
     return s["memory"]["bytes"]["depth_read"].get<uint64_t>() + s["memory"]["bytes"]["depth_write"].get<uint64_t>();
 }
 
-// Every codec x placement the model has (some codecs come from other
-// branches: a combination the binary reports "not implemented" is skipped
-// and listed; depth offset must be there).
+// Every codec x placement the model has; each must run.
 const char* kCodecVariants[] = {
     "--set codec.name=depth_offset --set codec.placement=post",
     "--set codec.name=depth_offset --set codec.placement=pre",
@@ -60,8 +58,6 @@ const char* kCodecFamilies[] = {
     "--set codec.name=gpe --set codec.placement=pre",
 };
 
-bool not_implemented(const CliRun& r) { return r.rc == 2 && r.err.find("not implemented") != std::string::npos; }
-
 void hash_invariant(const std::string& scene) {
     // A window of each scene (smaller at 16 spp, 4x the samples) to keep the
     // suite quick: every codec x placement at 4 spp, one of each family at 1 and 16.
@@ -72,25 +68,18 @@ void hash_invariant(const std::string& scene) {
         ASSERT_EQ(base.rc, 0) << base.err;
         ASSERT_EQ(base.stats["codec"]["placement"], "none");
         const std::string h = base.stats["depth_buffer"]["hash"];
-        int ran = 0;
         const bool all = spp.find("spp=4 ") != std::string::npos;
         const std::vector<const char*> vs = all ? std::vector<const char*>(std::begin(kCodecVariants), std::end(kCodecVariants))
                                                 : std::vector<const char*>(std::begin(kCodecFamilies), std::end(kCodecFamilies));
         for (const char* v : vs) {
             CliRun r = run(scene, std::string(v) + " " + spp);
-            if (not_implemented(r)) {
-                std::printf("[skip] %s: %s", v, r.err.c_str());
-                continue;
-            }
             ASSERT_EQ(r.rc, 0) << v << " " << spp << ": " << r.err;
-            ++ran;
             EXPECT_EQ(r.stats["depth_buffer"]["hash"], h) << scene << " " << v << " " << spp;
             EXPECT_GT(r.stats["codec"]["compress_calls"].get<uint64_t>(), 0u) << v;
             // Fast clear survives every placement: the same tiles stay cleared.
             EXPECT_EQ(r.stats["frame"]["tiles_never_written"], base.stats["frame"]["tiles_never_written"]) << v;
             EXPECT_EQ(r.stats["codec"]["tiles"].value("clear", 0), base.stats["frame"]["tiles_never_written"]) << v;
         }
-        EXPECT_EQ(ran, int(vs.size())) << "every codec is built in";
     }
 }
 

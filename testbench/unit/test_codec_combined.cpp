@@ -33,6 +33,18 @@ struct Tile {
     }
 };
 
+// The tile's words as `c` decodes them (empty if it rejects the input).
+std::vector<uint32_t> decoded(TileCodec& c, const Tile& t, const std::vector<uint8_t>& bytes, uint32_t lines,
+                              uint8_t mode) {
+    std::vector<uint32_t> back(Tile::kN);
+    TileFunctions fback;
+    TileSamples out;
+    out.words = back.data();
+    out.fns = &fback;
+    if (!c.decompress(t.ctx, bytes.data(), lines, mode, out)) return {};
+    return back;
+}
+
 StoredFunction plane(float A, float B, float C) {
     StoredFunction f;
     f.plane.A = A;
@@ -62,13 +74,7 @@ TEST(CombinedCodec, TwoPlanesTakeThePlaneModeInOneLine) {
     ASSERT_TRUE(r.ok);
     EXPECT_EQ(r.lines, 1u) << "25% of a 4-line tile";
     EXPECT_EQ(r.mode, 1u);
-    std::vector<uint32_t> back(Tile::kN);
-    TileFunctions fback;
-    TileSamples out;
-    out.words = back.data();
-    out.fns = &fback;
-    ASSERT_TRUE(c->decompress(t.ctx, bytes.data(), r.lines, r.mode, out));
-    EXPECT_EQ(back, t.words);
+    EXPECT_EQ(decoded(*c, t, bytes, r.lines, r.mode), t.words);
 }
 
 TEST(CombinedCodec, SamplesWithoutFunctionsFallBackToDepthOffsetAtHalf) {
@@ -89,13 +95,7 @@ TEST(CombinedCodec, SamplesWithoutFunctionsFallBackToDepthOffsetAtHalf) {
     ASSERT_TRUE(r.ok);
     EXPECT_EQ(r.mode, 2u);
     EXPECT_EQ(r.lines, 2u);
-    std::vector<uint32_t> back(Tile::kN);
-    TileFunctions fback;
-    TileSamples out;
-    out.words = back.data();
-    out.fns = &fback;
-    ASSERT_TRUE(c->decompress(t.ctx, bytes.data(), r.lines, r.mode, out));
-    EXPECT_EQ(back, t.words);
+    EXPECT_EQ(decoded(*c, t, bytes, r.lines, r.mode), t.words);
 
     // Full-range noise fits neither member within its budget: RAW.
     for (uint32_t i = 0; i < Tile::kN; ++i) t.words[i] = rng() & 0xffffffu;
@@ -115,12 +115,6 @@ TEST(CombinedCodec, DecoderRejectsModesItDoesNotHave) {
     for (uint8_t m = 3; m < 16; ++m) EXPECT_FALSE(c->decompress(t.ctx, bytes.data(), 1, m, out)) << int(m);
     EXPECT_FALSE(c->decompress(t.ctx, bytes.data(), 3, 2, out)) << "DO above its 50% budget";
 }
-
-}  // namespace
-}  // namespace stochz
-
-namespace stochz {
-namespace {
 
 // codec.depth_offset.max_percent: Paper I's depth offset stops at 50% (the 6-
 // and 14-bit modes of an 8x8-sample tile); a tile that needs 22-bit residuals
@@ -147,11 +141,7 @@ TEST(DepthOffsetCap, FiftyPercentDropsTheThreeLineMode) {
     r = capped->compress(t.ctx, in, bytes.data());
     ASSERT_TRUE(r.ok);
     EXPECT_EQ(r.lines, 2u);
-    std::vector<uint32_t> back(Tile::kN);
-    TileSamples out;
-    out.words = back.data();
-    ASSERT_TRUE(capped->decompress(t.ctx, bytes.data(), r.lines, r.mode, out));
-    EXPECT_EQ(back, t.words);
+    EXPECT_EQ(decoded(*capped, t, bytes, r.lines, r.mode), t.words);
 }
 
 }  // namespace
