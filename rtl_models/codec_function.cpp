@@ -19,16 +19,6 @@ namespace {
 
 constexpr uint32_t kLineBits = kLineBytes * 8;
 
-uint32_t float_bits(float f) {
-    uint32_t u;
-    std::memcpy(&u, &f, 4);
-    return u;
-}
-float bits_float(uint32_t u) {
-    float f;
-    std::memcpy(&f, &u, 4);
-    return f;
-}
 
 // xr * 256 as an unsigned field: exact when xr is on the 1/256 grid in
 // [0, (2^23 - 1) / 256] (the rasterizer's reference point lies in [0, W],

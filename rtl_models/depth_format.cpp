@@ -34,16 +34,13 @@ uint32_t encode_depth(DepthFormat f, float v) {
         return uint32_t(std::nearbyint(double(v) * scale));
     }
     v += 0.0f;  // -0 -> +0 so bit order equals value order
-    uint32_t w;
-    std::memcpy(&w, &v, 4);
-    return w;
+    return float_bits(v);
 }
 
 double decode_depth(DepthFormat f, uint32_t stored) {
     int bits = unorm_bits(f);
     if (bits) return double(stored) / double((uint64_t(1) << bits) - 1);
-    float v;
-    std::memcpy(&v, &stored, 4);
+    const float v = bits_float(stored);
     return is_complementary(f) ? 1.0 - double(v) : double(v);
 }
 

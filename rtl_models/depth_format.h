@@ -10,6 +10,7 @@
 // See docs/BIT_LAYOUTS.md.
 #pragma once
 #include <cstdint>
+#include <cstring>
 #include <string>
 
 #include "render_state.h"
@@ -17,6 +18,19 @@
 namespace stochz {
 
 enum class DepthFormat : uint8_t { Unorm16, Unorm24, Unorm32, Float32, Float32Complementary };
+
+// IEEE bits of a float and back (float formats store these; codecs and the
+// coarse buffer keep fp32 values as raw bits).
+inline uint32_t float_bits(float f) {
+    uint32_t u;
+    std::memcpy(&u, &f, 4);
+    return u;
+}
+inline float bits_float(uint32_t u) {
+    float f;
+    std::memcpy(&f, &u, 4);
+    return f;
+}
 
 const char* format_name(DepthFormat f);
 bool parse_format(const std::string& s, DepthFormat& out);

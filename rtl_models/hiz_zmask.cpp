@@ -252,16 +252,6 @@ namespace {
 
 constexpr uint64_t kTwo25 = uint64_t(1) << 25;
 
-float bits_to_float(uint32_t w) {
-    float v;
-    std::memcpy(&v, &w, 4);
-    return v;
-}
-uint32_t float_to_bits(float v) {
-    uint32_t w;
-    std::memcpy(&w, &v, 4);
-    return w;
-}
 
 int unorm_bits_of(DepthFormat f) {
     switch (f) {
@@ -310,12 +300,12 @@ struct KeyCmp {
         }
         const double v = double(V) / double(kTwo25);
         if (f == DepthFormat::Float32) {
-            float d = bits_to_float(key);
+            float d = bits_float(key);
             if (!(d >= 0.0f)) d = std::isnan(d) ? 1.0f : 0.0f;
             return sign_of(v, std::min(double(d), 1.0));
         }
         // Complementary: depth = 1 - c with c = float(~key); v vs 1 - c  <=>  c vs 1 - v.
-        float c = bits_to_float(~key);
+        float c = bits_float(~key);
         if (!(c >= 0.0f)) c = 0.0f;
         const double cc = std::min(double(c), 1.0);
         const double one_minus_v = double(kTwo25 - V) / double(kTwo25);  // exact
@@ -353,12 +343,12 @@ uint32_t unpack_key_down(DepthFormat f, uint16_t code) {
     const int b = unorm_bits_of(f);
     if (b) return uint32_t(V * ((uint64_t(1) << b) - 1) / kTwo25);  // floor
     const double v = double(V) / double(kTwo25);
-    if (f == DepthFormat::Float32) return float_to_bits(float(v));  // exact (<= 12 bits)
+    if (f == DepthFormat::Float32) return float_bits(float(v));  // exact (<= 12 bits)
     // Largest depth <= v  <=>  smallest c >= 1 - v.
     const double x = double(kTwo25 - V) / double(kTwo25);
     float c = float(x);
     if (double(c) < x) c = std::nextafter(c, 2.0f);
-    return ~float_to_bits(c + 0.0f);
+    return ~float_bits(c + 0.0f);
 }
 
 uint32_t unpack_key_up(DepthFormat f, uint16_t code) {
@@ -366,12 +356,12 @@ uint32_t unpack_key_up(DepthFormat f, uint16_t code) {
     const int b = unorm_bits_of(f);
     if (b) return uint32_t((V * ((uint64_t(1) << b) - 1) + kTwo25 - 1) / kTwo25);  // ceil
     const double v = double(V) / double(kTwo25);
-    if (f == DepthFormat::Float32) return float_to_bits(float(v));
+    if (f == DepthFormat::Float32) return float_bits(float(v));
     // Smallest depth >= v  <=>  largest c <= 1 - v.
     const double x = double(kTwo25 - V) / double(kTwo25);
     float c = float(x);
     if (double(c) > x) c = std::nextafter(c, 0.0f);
-    return ~float_to_bits(c + 0.0f);
+    return ~float_bits(c + 0.0f);
 }
 
 void zmask_quantize_packed(DepthFormat f, ZMaskEntry& e) {
