@@ -13,7 +13,7 @@ done
 for res in "1920 1080" "3840 2160"; do
   set -- $res
   for spp in 4 16; do
-    for mode in functional lt; do
+    for mode in functional lt at; do
       d="$out/rss_${1}x${2}_${spp}spp_$mode"
       /usr/bin/time -f "%M" -o "$d.rss" taskset -c 0 build/stochz run --quiet --scene scenes/large_terrain.json \
         --set scene.width=$1 --set scene.height=$2 --set scene.spp=$spp --set timing.mode=$mode --out "$d"

@@ -19,6 +19,20 @@ AtMemoryBus::AtMemoryBus(sc_module_name name, uint64_t bytes, sc_time slot, sc_t
     dont_initialize();
 }
 
+AtMemoryBus::AtMemoryBus(sc_module_name name, const MemoryMap& map, sc_time slot, sc_time read_latency,
+                         DramModel* dram)
+    : AtMemoryBus(name, 0, slot, read_latency) {
+    timing_only_ = true;
+    map_ = map;
+    dram_ = dram;
+}
+
+void AtMemoryBus::report(nlohmann::json& st) const {
+    st["memory.bus_busy_ns"] = busy_.to_seconds() * 1e9;
+    st["memory.bus_wait_ns"] = wait_.to_seconds() * 1e9;
+    timing_.report(st);
+}
+
 tlm::tlm_sync_enum AtMemoryBus::nb_transport_fw(int id, tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph,
                                                  sc_time& d) {
     if (ph == tlm::BEGIN_REQ) {
@@ -69,7 +83,12 @@ void AtMemoryBus::grant() {
     busy_ += slot_;
     tlm::tlm_generic_payload& gp = *r.gp;
     const uint64_t a = gp.get_address(), len = gp.get_data_length();
-    if (a + len > store_.size() || a + len < a) {
+    const sc_time now = sc_time_stamp();
+    wait_ += now - arrival_[r.gp];
+    if (timing_only_) {
+        timing_.transfer(map_.stream_of(a), now, uint32_t(len));
+        gp.set_response_status(tlm::TLM_OK_RESPONSE);
+    } else if (a + len > store_.size() || a + len < a) {
         gp.set_response_status(tlm::TLM_ADDRESS_ERROR_RESPONSE);
     } else {
         if (gp.is_read()) std::memcpy(gp.get_data_ptr(), &store_[a], len);
@@ -85,7 +104,19 @@ void AtMemoryBus::grant() {
 void AtMemoryBus::slot_end() {
     tlm::tlm_generic_payload* gp = in_slot_;
     in_slot_ = nullptr;
-    resp_peq_.notify(*gp, tlm::BEGIN_RESP, gp->is_read() ? latency_ : SC_ZERO_TIME);
+    const sc_time now = sc_time_stamp();
+    last_end_ = now;
+    sc_time lat = gp->is_read() ? latency_ : SC_ZERO_TIME;
+    if (dram_) {
+        // The DRAM model in simulated-time order: a read returns with its data,
+        // a write is posted (its bank and data-bus time are booked in the model).
+        const uint64_t now_ps = uint64_t(now.to_seconds() * 1e12 + 0.5);
+        const uint64_t done_ps = dram_->access(gp->get_address(), gp->is_write(), now_ps);
+        lat = gp->is_read() && done_ps > now_ps ? sc_time(double(done_ps - now_ps), SC_PS) : SC_ZERO_TIME;
+    }
+    if (timing_only_)
+        timing_.latency(map_.stream_of(gp->get_address()), gp->is_write(), (now + lat - arrival_[gp]).to_seconds() * 1e9);
+    resp_peq_.notify(*gp, tlm::BEGIN_RESP, lat);
     grant_ev_.notify(SC_ZERO_TIME);
 }
 

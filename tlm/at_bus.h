@@ -1,5 +1,5 @@
-// Approximately-timed memory bus and memory (issue 6's port protocol, as a
-// block; not yet wired into the pipeline: docs/TIMING.md says why).
+// Approximately-timed memory bus and memory: the bus of timing.mode=at
+// (tlm/at_job.h), and a self-contained bus + memory for its testbench.
 //
 // Base protocol, four phases, no temporal decoupling:
 //   BEGIN_REQ  (initiator -> bus, may carry a delay): enters the request PEQ
@@ -13,7 +13,10 @@
 //   END_RESP   (initiator -> bus), or TLM_COMPLETED on BEGIN_RESP
 // Arbitration: the earliest request in simulated time; ties between
 // initiators round-robin after the last one granted. Data moves at the
-// grant, so memory contents follow grant order.
+// grant, so memory contents follow grant order. In the pipeline the bus is
+// timing only (no store: the functional memory holds the data) and the read
+// latency is fixed or the DRAM model's, asked at the slot's end in simulated
+// time order (so the DRAM sees requests in arrival order).
 #pragma once
 #include <deque>
 #include <unordered_map>
@@ -26,6 +29,9 @@
 #include <tlm_utils/simple_initiator_socket.h>
 #include <tlm_utils/simple_target_socket.h>
 
+#include "rtl_models/dram_model.h"
+#include "tlm/memory.h"
+#include "tlm/memory_map.h"
 #include "tlm/timing.h"
 
 namespace stochz {
@@ -36,6 +42,13 @@ public:
 
     // slot: one transaction's data transfer; read_latency: the memory's, after the slot.
     AtMemoryBus(sc_core::sc_module_name name, uint64_t bytes, sc_time slot, sc_time read_latency);
+    // Pipeline bus (timing only): streams by `map`, latency fixed or from `dram` (may be null).
+    AtMemoryBus(sc_core::sc_module_name name, const MemoryMap& map, sc_time slot, sc_time read_latency,
+                DramModel* dram);
+    // memory.bus_busy_ns, memory.bus_wait_ns, memory.latency.*, memory.series.*
+    void report(nlohmann::json& stats) const;
+    sc_time last_slot_end() const { return last_end_; }
+    bool idle() const { return !in_slot_ && waiting_.empty(); }
 
     uint8_t* data() { return store_.data(); }
     uint64_t granted() const { return granted_; }
@@ -52,6 +65,11 @@ private:
     void send_resp(int id);
 
     std::vector<uint8_t> store_;
+    bool timing_only_ = false;
+    MemoryMap map_{};
+    DramModel* dram_ = nullptr;
+    BusTimingStats timing_;
+    sc_time wait_, last_end_;
     sc_time slot_, latency_;
     tlm_utils::peq_with_cb_and_phase<AtMemoryBus> req_peq_, resp_peq_;
     std::unordered_map<tlm::tlm_generic_payload*, int> id_of_;

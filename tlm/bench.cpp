@@ -195,10 +195,9 @@ int cmd_bench(const BenchArgs& a) {
     for (double q : quanta)
         runs.push_back({"lt_q" + fmt(q, 0), "lt", q,
                         {"timing.mode=lt", "timing.quantum_ns=" + fmt(q, 3), "timing.allow_large_quantum=true"}, 0, {}});
-    // timing.mode=at is not implemented (docs/TIMING.md): the reference is LT at the smallest quantum.
-    size_t ref = 1;
-    for (size_t i = 1; i < runs.size(); ++i)
-        if (runs[i].quantum_ns < runs[ref].quantum_ns) ref = i;
+    // The reference: approximately timed (no temporal decoupling, four-phase ports).
+    runs.push_back({"at", "at", 0, {"timing.mode=at"}, 0, {}});
+    const size_t ref = runs.size() - 1;
 
     for (auto& r : runs) {
         std::vector<std::string> args = common;
@@ -253,7 +252,7 @@ int cmd_bench(const BenchArgs& a) {
     json out;
     out["scene"] = rs["scene"]["name"];
     out["reference"] = runs[ref].name;
-    out["reference_note"] = "timing.mode=at is not implemented; the reference is LT at the smallest quantum";
+    out["reference_note"] = "timing.mode=at: four-phase AT ports with PEQs, no temporal decoupling (docs/TIMING.md)";
     out["hiz_algorithm"] = rs["config"]["hiz"]["algorithm"];
     out["same_depth_buffer_hash"] = consistent;
     out["runs"] = rows;

@@ -74,8 +74,11 @@ void CacheBlock::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) 
     const sc_time now = sc_time_stamp();
     sc_time t = now + delay;
     if (timed_) t = port_.book(t, port_slot_, now);
+    AtRecorder* rec = recorder();
+    if (rec) rec->cache_begin(at_id_, gp.is_write());
     CacheModel::Slot slot;
-    if (model_.lookup(addr, slot)) {
+    const bool hit = model_.lookup(addr, slot);
+    if (hit) {
         ++hits_;
         const sc_time ready = ready_[model_.slot_index(slot)];
         if (timed_ && ready > t) {  // the line's fill is still in flight: wait for it (an MSHR merge)
@@ -110,6 +113,7 @@ void CacheBlock::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) 
         model_.mark_dirty(slot);
     }
     gp.set_response_status(tlm::TLM_OK_RESPONSE);
+    if (rec) rec->cache_end(hit, uint32_t(model_.slot_index(slot)));
     delay = timed_ ? t + hit_time_ - now : SC_ZERO_TIME;
 }
 
@@ -131,8 +135,11 @@ unsigned int CacheBlock::transport_dbg(int, tlm::tlm_generic_payload& gp) {
 sc_time CacheBlock::flush(const sc_time& at) {
     sc_time last = at;
     sc_time t = at;
+    AtRecorder* rec = recorder();
     model_.for_each_dirty([&](uint64_t addr, uint8_t* data) {
+        if (rec) rec->cache_begin(at_id_, true);
         sc_time done = write_back(addr, data, t);
+        if (rec) rec->cache_end(false, 0);
         if (timed_) t += port_slot_;
         last = max_t(last, done);
     });

@@ -28,6 +28,7 @@
 #include <tlm_utils/multi_passthrough_target_socket.h>
 
 #include "rtl_models/cache_model.h"
+#include "tlm/at_job.h"
 #include "tlm/config.h"
 #include "tlm/timing.h"
 
@@ -77,6 +78,8 @@ public:
         return memory_access(tlm::TLM_WRITE_COMMAND, addr, data, at);
     }
     uint64_t dropped() const { return dropped_; }
+    // timing.mode=at: record each access (and flushed line) for the AT cache `id` (tlm/at_job.h).
+    void set_at_id(AtCacheId id) { at_id_ = id; }
 
 private:
     void b_transport(int id, tlm::tlm_generic_payload& gp, sc_time& delay);
@@ -100,6 +103,8 @@ private:
     EvictHook evict_hook_;
     EvictListener evict_listener_;
     tlm::tlm_generic_payload mem_gp_;
+    AtCacheId at_id_ = AtCacheId::None;
+    AtRecorder* recorder() const { return at_id_ == AtCacheId::None ? nullptr : AtRecorder::active(); }
 };
 
 }  // namespace stochz

@@ -6,6 +6,7 @@
 #include "rtl_models/tile_sites.h"
 #include "tlm/cache_block.h"
 #include "tlm/line_access.h"
+#include "tlm/at_job.h"
 #include "tlm/trace.h"
 
 namespace stochz {
@@ -45,7 +46,7 @@ CodecUnit::CodecUnit(sc_module_name name, const Config& cfg, const MemoryMap& ma
     : sc_module(name), from_cache("from_cache"), to_memory("to_memory"), to_tile_table("to_tile_table"),
       cfg_(cfg.codec), placement_(parse_placement(cfg.codec)),
       codec_(codec ? std::move(codec) : make_codec(cfg.codec.options())), map_(map),
-      pattern_(pattern), geo_(geo), globals_(globals), format_(cfg.depth.format), timed_(cfg.timed()),
+      pattern_(pattern), geo_(geo), globals_(globals), format_(cfg.depth.format), timed_(cfg.lt()),
       c_lat_(cycles(cfg.codec.compress_cycles, cfg.timing.clock_mhz)),
       c_int_(cycles(cfg.codec.compress_interval_cycles, cfg.timing.clock_mhz)),
       d_lat_(cycles(cfg.codec.decompress_cycles, cfg.timing.clock_mhz)),
@@ -107,6 +108,14 @@ const TileContext& CodecUnit::context(uint32_t tile) {
 
 sc_time CodecUnit::book(SlotCalendar& port, const sc_time& at, const sc_time& interval, const sc_time& latency,
                         const char* what, uint32_t tile) {
+    if (AtRecorder* rec = AtRecorder::active()) {
+        // AT: the compressor / decompressor as a unit of the tile's job; on a
+        // post-cache fill, time on the fill's path (an eviction's compression
+        // is posted with its write-back).
+        if (rec->in_cache_access()) {
+            if (&port == &decompress_port_) rec->fill_extra(latency);
+        } else rec->barrier(&port == &compress_port_ ? AtResource::Compressor : AtResource::Decompressor, latency, interval);
+    }
     if (!timed_) return sc_time_stamp();
     const sc_time start = port.book(at, interval, sc_time_stamp());
     if (trace_ >= 0) TraceRecorder::active()->complete(trace_, what, start, start + latency, tile);

@@ -286,7 +286,7 @@ Config parse_config(const json& cfg, const std::string& file) {
                          {"fixed", "ddr4_2400", "lpddr4_3200", "gddr6_16g", "hbm2", "hbm2_14_14_14"});
     c.memory.channels = uint32_t(r.u("memory.channels", 1, 64));
     c.memory.page_policy = r.s("memory.page_policy", {"open", "closed"}, {"open", "closed"});
-    c.timing.mode = r.s("timing.mode", {"functional", "lt", "at"}, {"functional", "lt"});
+    c.timing.mode = r.s("timing.mode", {"functional", "lt", "at"}, {"functional", "lt", "at"});
     c.timing.quantum_ns = r.f("timing.quantum_ns", 0.0, 1e9, true);
     c.timing.clock_mhz = r.f("timing.clock_mhz", 0.0, 1e5, true);
     c.timing.allow_large_quantum = r.at("timing.allow_large_quantum").get<bool>();

@@ -67,7 +67,7 @@ struct Config {
         std::string page_policy = "open";  // open | closed
     } memory;
     struct Timing {
-        std::string mode = "lt";  // functional | lt (at: not implemented, docs/TIMING.md)
+        std::string mode = "lt";  // functional | lt | at (docs/TIMING.md)
         double quantum_ns = 1000.0;   // LT only; see quantum_rule() for the feedback bound
         double clock_mhz = 1000.0;  // pipeline clock
         bool allow_large_quantum = false;  // let quantum_ns exceed the shortest feedback loop
@@ -109,7 +109,11 @@ struct Config {
         uint32_t width = 0, height = 0;  // 0: the scene's own size
     } scene;
 
-    bool timed() const { return timing.mode != "functional"; }
+    bool timed() const { return timing.mode != "functional"; }  // simulated time exists (lt, at)
+    // The blocks compute their own times (LT). In AT they run their functional
+    // cores and the AT blocks time what they recorded (tlm/at_job.h).
+    bool lt() const { return timing.mode == "lt"; }
+    bool at() const { return timing.mode == "at"; }
     uint32_t tile_samples() const { return raster.tile_samples ? raster.tile_samples : scene.spp; }
 };
 

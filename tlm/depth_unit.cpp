@@ -6,6 +6,7 @@
 #include "rtl_models/codec.h"
 #include "rtl_models/depth_test_core.h"
 #include "rtl_models/tile_table.h"
+#include "tlm/at_pipeline.h"
 #include "tlm/codec_unit.h"
 #include "tlm/line_access.h"
 #include "tlm/trace.h"
@@ -18,7 +19,7 @@ DepthUnit::DepthUnit(sc_module_name name, const Config& cfg, const MemoryMap& ma
                      const SamplePattern& pattern, const TileGeometry& geo)
     : sc_module(name), tiles_in("tiles_in"), feedback_out("feedback_out"),
       to_depth_cache("to_depth_cache"), to_tile_table("to_tile_table"), pattern_(pattern), geo_(geo),
-      map_(map), format_(cfg.depth.format), timed_(cfg.timed()), clock_mhz_(cfg.timing.clock_mhz),
+      map_(map), format_(cfg.depth.format), timed_(cfg.lt()), clock_mhz_(cfg.timing.clock_mhz),
       samples_per_cycle_(cfg.ztest.samples_per_cycle),
       pipe_(cfg.ztest.fifo_depth, cfg.ztest.tiles_in_flight, cycles(1, cfg.timing.clock_mhz)),
       words_(size_t(geo.samples_per_tile())) {
@@ -60,6 +61,21 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
     sc_time issue = timed_ ? pipe_.issue(accepted, ready) : now;
     if (timed_ && ready > accepted && issue == ready) ++interlock_stalls_;
     ++tiles_;
+    // AT: record this tile's accesses as a depth job; the HiZ job recording
+    // around it forwards the tile here.
+    AtRecorder* rec = at_ ? AtRecorder::active() : nullptr;
+    AtJob* hiz_job = nullptr;
+    if (rec) {
+        AtJob* job = at_->new_job();
+        job->tile = t.tile_index;
+        job->triangle_id = t.triangle_id;
+        hiz_job = rec->swap(job);
+        if (hiz_job) {
+            hiz_job->forward_at = uint32_t(hiz_job->items.size());
+            hiz_job->next = job;
+        }
+        rec->last_depth_job = job;
+    }
 
     const TriangleSetup& s = *t.setup;
     const TileCoverage& cov = *t.cov;
@@ -76,6 +92,7 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
     std::memcpy(&hword, hbuf + (ha - hline), 4);
     TileHeader header = TileHeader::unpack(hword);
     const TileHeader old_header = header;
+    if (rec) rec->barrier();  // the header says how to read the tile
     // A tile the pre-cache codec holds compressed is loaded and stored whole.
     const bool compressed = codec_ && !header.clear && header.mode != kCodecModeRaw;
     if (codec_) codec_->begin_tile(t.tile_index);
@@ -128,6 +145,9 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
         sc_time start = max_t(data_ready, compute_free_);
         compute_done = start + cycles((cov.covered + samples_per_cycle_ - 1) / samples_per_cycle_, clock_mhz_);
         compute_free_ = compute_done;
+    } else if (rec) {
+        const sc_time c = cycles((cov.covered + samples_per_cycle_ - 1) / samples_per_cycle_, clock_mhz_);
+        rec->barrier(AtResource::Compute, c, c);  // the depth-test ALUs, after the data is in
     }
     sc_time done = compute_done;
     const bool overwritten = uint32_t(r.written) == n;  // every sample of the tile is new
@@ -224,6 +244,7 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
     t.ztest_done = done;
     if (timing_log_) timing_log_->push_back({t.tile_index, t.triangle_id, issue, done});
     if (trace_ >= 0) TraceRecorder::active()->complete(trace_, header_was_clear ? "tile (first touch)" : "tile", issue, done, t.tile_index);
+    if (rec) rec->swap(hiz_job);
     delay = timed_ ? accepted - now : SC_ZERO_TIME;
 }
 
@@ -265,9 +286,20 @@ void DepthUnit::send_feedback(const TileTxn& t, bool whole, const uint8_t* held,
     }
     FeedbackTxn fb;
     fb.msg = FeedbackMessage{t.tile_index, lo, hi, t.triangle_id};
+    ++feedback_sent_;
+    if (at_) {  // AT: leaves when the depth stage has finished the tile
+        AtRecorder::active()->current()->feedback.push_back(fb.msg);
+        return;
+    }
     sc_time d = timed_ ? done + feedback_latency_ - now : SC_ZERO_TIME;
     feedback_out.send(fb, d);
-    ++feedback_sent_;
+}
+
+void DepthUnit::deliver_feedback(const FeedbackMessage& m) {
+    FeedbackTxn fb;
+    fb.msg = m;
+    sc_time d = feedback_latency_;
+    feedback_out.send(fb, d);
 }
 
 void DepthUnit::on_depth_evict(uint64_t line_addr, uint32_t line_bytes, const sc_time& at) {
@@ -285,6 +317,12 @@ void DepthUnit::on_depth_evict(uint64_t line_addr, uint32_t line_bytes, const sc
         u.valid = false;
         FeedbackTxn fb;
         fb.msg = FeedbackMessage{uint32_t(tile), u.lo, u.hi, u.triangle_id};
+        if (at_ && AtRecorder::active()->current()) {
+            // AT: sent when the tile access whose miss evicted the line is done.
+            AtRecorder::active()->current()->feedback.push_back(fb.msg);
+            ++feedback_sent_;
+            continue;
+        }
         // A line may leave while the tile's last update is still in flight
         // (tiles overlap): the bounds exist once that update is done.
         sc_time d = timed_ ? max_t(at, u.done) + feedback_latency_ - now : SC_ZERO_TIME;

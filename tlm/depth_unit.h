@@ -36,6 +36,7 @@
 namespace stochz {
 
 class CodecUnit;
+class AtDepthStage;
 
 class DepthUnit : public sc_core::sc_module {
 public:
@@ -63,6 +64,10 @@ public:
     // [line_addr, +line_bytes) at `at`; each depth tile in it that was written
     // since its last message sends its exact bounds to HiZ now.
     void on_depth_evict(uint64_t line_addr, uint32_t line_bytes, const sc_core::sc_time& at);
+    // timing.mode=at: each tile's accesses become a job of `stage` (tlm/at_job.h);
+    // its feedback leaves when the stage has finished the tile (deliver_feedback).
+    void attach_at(AtDepthStage* stage) { at_ = stage; }
+    void deliver_feedback(const FeedbackMessage& m);
 
 private:
     void on_tile(TileTxn& t, sc_time& delay);
@@ -101,6 +106,7 @@ private:
     uint64_t lines_read_ = 0, lines_written_ = 0, lines_write_only_ = 0, tiles_cleared_ = 0;
     uint64_t header_reads_ = 0, header_writes_ = 0, interlock_stalls_ = 0;
     // Pre-cache codec.
+    AtDepthStage* at_ = nullptr;
     CodecUnit* codec_ = nullptr;
     CodecUnit* post_fn_codec_ = nullptr;
     std::vector<uint8_t> written_mask_;

@@ -1,5 +1,6 @@
 #include "tlm/fragment_shader.h"
 
+#include "tlm/at_job.h"
 #include "tlm/trace.h"
 
 namespace stochz {
@@ -9,7 +10,7 @@ using namespace sc_core;
 FragmentShader::FragmentShader(sc_module_name name, const Config& cfg, const SamplePattern& pattern,
                                const TileGeometry& geo, const std::vector<ShaderState>* shaders)
     : sc_module(name), tiles_in("tiles_in"), tiles_out("tiles_out"), pattern_(pattern), geo_(geo),
-      format_(cfg.depth.format), shaders_(shaders), timed_(cfg.timed()), clock_mhz_(cfg.timing.clock_mhz),
+      format_(cfg.depth.format), shaders_(shaders), timed_(cfg.lt()), at_mode_(cfg.at()), clock_mhz_(cfg.timing.clock_mhz),
       lanes_(cfg.shader.samples_per_cycle),
       pipe_(cfg.shader.fifo_depth, cfg.shader.fifo_depth, cycles(1, cfg.timing.clock_mhz)),
       words_(size_t(geo.samples_per_tile())) {
@@ -18,9 +19,19 @@ FragmentShader::FragmentShader(sc_module_name name, const Config& cfg, const Sam
 }
 
 // Books the lanes for `samples` shaded samples at or after `at`; returns when they are done.
-sc_time FragmentShader::book_shading(uint64_t samples, uint32_t cycles_per_sample, const sc_time& at) {
+sc_time FragmentShader::book_shading(uint64_t samples, uint32_t cycles_per_sample, const sc_time& at, bool early) {
     const uint64_t c = shading_cycles(samples, cycles_per_sample, lanes_);
     lane_cycles_ += c;
+    if (at_mode_ && c) {
+        // AT: late Z holds the tile in the HiZ stage's job; early Z shades after the depth job is done.
+        AtRecorder* rec = AtRecorder::active();
+        const sc_time len = cycles(double(c), clock_mhz_);
+        if (early) {
+            if (rec->last_depth_job) rec->last_depth_job->early_shade += len;
+        } else {
+            rec->barrier(AtResource::Lanes, len, len);
+        }
+    }
     if (!timed_ || c == 0) return at;
     const sc_time len = cycles(double(c), clock_mhz_);
     const sc_time done = lanes_busy_.book(at, len, sc_time_stamp()) + len;
@@ -40,7 +51,7 @@ void FragmentShader::on_tile(TileTxn& t, sc_time& delay) {
         if (t.samples_passed > 0) {
             shaded_ += uint64_t(t.samples_passed);
             shaded_early_ += uint64_t(t.samples_passed);
-            book_shading(uint64_t(t.samples_passed), sh.shading_cycles, timed_ ? t.ztest_done : now);
+            book_shading(uint64_t(t.samples_passed), sh.shading_cycles, timed_ ? t.ztest_done : now, true);
         }
         return;
     }
@@ -51,7 +62,7 @@ void FragmentShader::on_tile(TileTxn& t, sc_time& delay) {
     shaded_ += uint64_t(r.shaded);
     shaded_late_ += uint64_t(r.shaded);
     discarded_ += uint64_t(r.discarded);
-    const sc_time done = book_shading(uint64_t(r.shaded), sh.shading_cycles, issue);
+    const sc_time done = book_shading(uint64_t(r.shaded), sh.shading_cycles, issue, false);
     if (trace_ >= 0) TraceRecorder::active()->complete(trace_, "shade (late Z)", issue, done, t.tile_index);
     sc_time out = done;
     if (cov_.covered == 0) {

@@ -40,13 +40,14 @@ public:
 
 private:
     void on_tile(TileTxn& t, sc_time& delay);
-    sc_time book_shading(uint64_t samples, uint32_t cycles_per_sample, const sc_time& at);
+    sc_time book_shading(uint64_t samples, uint32_t cycles_per_sample, const sc_time& at, bool early);
 
     const SamplePattern& pattern_;
     TileGeometry geo_;
     DepthFormat format_;
     const std::vector<ShaderState>* shaders_;
     bool timed_;
+    bool at_mode_ = false;
     double clock_mhz_;
     uint32_t lanes_;
     InOrderPipe pipe_;

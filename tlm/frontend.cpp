@@ -10,7 +10,7 @@ namespace stochz {
 using namespace sc_core;
 
 GeometryFrontEnd::GeometryFrontEnd(sc_module_name name, const Scene& scene, const Config& cfg)
-    : sc_module(name), triangles_out("triangles_out"), scene_(scene), timed_(cfg.timed()),
+    : sc_module(name), triangles_out("triangles_out"), scene_(scene), timed_(cfg.timed()), at_mode_(cfg.at()),
       per_triangle_(cycles(cfg.frontend.cycles_per_triangle, cfg.timing.clock_mhz)) {
     tlm_utils::tlm_quantumkeeper::set_global_quantum(sc_time(cfg.timing.quantum_ns, SC_NS));
     qk_.reset();
@@ -40,12 +40,16 @@ void GeometryFrontEnd::run() {
             txn.tri = tri;
             txn.id = id++;
             if (timed_) t += per_triangle_;
-            sc_time delay = timed_ ? t - sc_time_stamp() : SC_ZERO_TIME;
+            txn.at_arrival = t;
+            sc_time delay = timed_ && !at_mode_ ? t - sc_time_stamp() : SC_ZERO_TIME;
             triangles_out.send(txn, delay);
             ++sent_;
             StallNote::progress().store(sent_, std::memory_order_relaxed);
             if (after_triangle) after_triangle();
-            if (timed_) {
+            if (at_mode_) {
+                t = txn.at_accepted;  // accepted by the rasterizer (absolute)
+                committed_ = t;
+            } else if (timed_) {
                 t = sc_time_stamp() + delay;  // accepted by the rasterizer
                 committed_ = t;
                 qk_.set(t - sc_time_stamp());

@@ -46,6 +46,7 @@ private:
     void run();
     const Scene& scene_;
     bool timed_;
+    bool at_mode_ = false;  // timing.mode=at: no quantum keeper; absolute times on the payload
     sc_time per_triangle_;
     tlm_utils::tlm_quantumkeeper qk_;
     FrontEndStats stats_;

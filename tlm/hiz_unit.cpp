@@ -6,6 +6,7 @@
 
 #include "rtl_models/codec.h"
 #include "tlm/line_access.h"
+#include "tlm/at_pipeline.h"
 #include "tlm/trace.h"
 
 namespace stochz {
@@ -26,7 +27,7 @@ HizUnit::HizUnit(sc_module_name name, const Config& cfg, const MemoryMap& map)
     : sc_module(name), tiles_in("tiles_in"), tiles_out("tiles_out"), feedback_in("feedback_in"),
       to_cache("to_cache"), enabled_(cfg.hiz.algorithm != "none"), zmask_(cfg.hiz.algorithm == "zmask"),
       zn_(int(cfg.hiz.zmask_samples)), zl_(int(cfg.hiz.zmask_layers)),
-      zbytes_(zmask_entry_bytes(int(cfg.hiz.zmask_samples), int(cfg.hiz.zmask_layers))), timed_(cfg.timed()),
+      zbytes_(zmask_entry_bytes(int(cfg.hiz.zmask_samples), int(cfg.hiz.zmask_layers))), timed_(cfg.lt()),
       format_(cfg.depth.format),
       samples_per_tile_(cfg.raster.tile_width * cfg.raster.tile_height * cfg.tile_samples()), map_(map),
       latency_(cycles(cfg.hiz.latency_cycles, cfg.timing.clock_mhz)),
@@ -34,7 +35,7 @@ HizUnit::HizUnit(sc_module_name name, const Config& cfg, const MemoryMap& map)
     culls_per_tile_.assign(map.tile_count, 0);
     feedback_ = cfg.hiz.algorithm == "instant_feedback" || cfg.hiz.algorithm == "feedback";
     oracle_ = cfg.hiz.algorithm == "oracle";
-    instant_ = cfg.hiz.algorithm == "instant_feedback" || !timed_;
+    instant_ = cfg.hiz.algorithm == "instant_feedback" || !cfg.timed();
     delay_tiles_ = cfg.hiz.feedback_delay_tiles;
     if (feedback_) last_raise_.assign(map.tile_count, 0);
     packed_ = cfg.hiz.algorithm == "packed_zmask";
@@ -64,10 +65,21 @@ HizUnit::HizUnit(sc_module_name name, const Config& cfg, const MemoryMap& map)
 }
 
 sc_time HizUnit::line_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at) {
+    // AT: a coarse write goes out once the reads before it are back (read-modify-write).
+    if (at_ && cmd == tlm::TLM_WRITE_COMMAND) AtRecorder::active()->barrier();
     return stochz::line_access(to_cache, gp_, cmd, addr, data, at, timed_, name());
 }
 
 void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
+    AtRecorder* rec = at_ ? AtRecorder::active() : nullptr;
+    AtJob* job = nullptr;
+    if (rec) {  // AT: wait until the stage issues the tile; the test runs then
+        job = at_->admit(t.at_arrival, t.at_accepted);
+        job->tile = t.tile_index;
+        job->triangle_id = t.triangle_id;
+        rec->swap(job);
+        rec->last_depth_job = nullptr;
+    }
     const sc_time now = sc_time_stamp();
     const sc_time arrival = now + delay;
     const sc_time accepted = timed_ ? pipe_.accept(arrival) : now;
@@ -113,6 +125,7 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
         }
     }
     if (timed_) at += latency_;
+    else if (rec) rec->barrier(AtResource::None, latency_);
     dec = legal_decision(rules_of(t), dec);  // fragment shader: no cull with side effects / depth output
     t.decision = dec;
     if (trace_ >= 0) TraceRecorder::active()->complete(trace_, decision_name(dec), started, at, t.tile_index);
@@ -138,6 +151,10 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
     }
     if (timed_) pipe_.retire(done);
     delay = timed_ ? accepted - now : SC_ZERO_TIME;
+    if (rec) {
+        rec->swap(nullptr);
+        at_->launch(job);
+    }
 }
 
 // ZMASK: the depth tile holds samples_per_tile / N ZMASK tiles of N samples,
@@ -470,6 +487,7 @@ void HizUnit::apply_feedback(const FeedbackMessage& m, sc_time& at) {
         line_access(tlm::TLM_WRITE_COMMAND, line, buf, t);
     }
     if (timed_ && !instant_) at = max_t(at, t);  // the port was busy with it
+    if (at_) AtRecorder::active()->barrier();
 }
 
 void HizUnit::report(nlohmann::json& st) const {

@@ -56,6 +56,8 @@
 
 namespace stochz {
 
+class AtHizStage;
+
 struct CoarseDecisionRecord {
     uint32_t triangle_id, tile_index;
     CoarseDecision decision;
@@ -105,12 +107,16 @@ public:
 
     // Record every coarse decision (for the conservativeness checker).
     void record_decisions(std::vector<CoarseDecisionRecord>* log) { log_ = log; }
+    // timing.mode=at: each tile waits in `stage` until it issues, then its
+    // test runs and its coarse-entry accesses become the stage's job.
+    void attach_at(AtHizStage* stage) { at_ = stage; }
     void report(nlohmann::json& stats) const;
     sc_time last_retire() const { return pipe_.last_retire(); }
     const std::vector<uint32_t>& culls_per_tile() const { return culls_per_tile_; }
 
 private:
     void on_tile(TileTxn& t, sc_time& delay);
+    AtHizStage* at_ = nullptr;
     void on_feedback(FeedbackTxn& f, sc_time& delay);
     sc_time line_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at);
 

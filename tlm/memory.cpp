@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "tlm/activity.h"
+#include "tlm/at_job.h"
 #include "tlm/trace.h"
 #include "tlm/watchdog.h"
 
@@ -106,6 +107,7 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
     }
     Stream s = map_.stream_of(gp.get_address());
     bytes_[int(s)][gp.is_write() ? 1 : 0] += transaction_bytes_;
+    if (AtRecorder* rec = AtRecorder::active()) rec->bus(gp.get_address(), gp.is_write());  // timing.mode=at
     ++transactions_;
     const sc_time arrival = sc_time_stamp() + delay;
     if (timed_) {
@@ -113,10 +115,7 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
         sc_time start = calendar_.book(now + delay, slot_, now);
         if (check_order_) order_log_.emplace_back((now + delay).value(), start.value());
         delay = start + slot_ - now;
-        size_t bin = size_t(start.value() / series_bin_.value());
-        auto& ser = series_[int(s)];
-        if (bin >= ser.size()) ser.resize(bin + 1, 0);
-        ser[bin] += transaction_bytes_;
+        timing_.transfer(s, start, transaction_bytes_);
         if (act_queue_ >= 0) {
             Activity& a = *Activity::active();
             a.interval(act_queue_, arrival, start);  // waiting for a bus slot
@@ -133,12 +132,39 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
         delay = SC_ZERO_TIME;
         return;
     }
-    const double lat_ns = (sc_time_stamp() + delay - arrival).to_seconds() * 1e9;
+    timing_.latency(s, gp.is_write(), (sc_time_stamp() + delay - arrival).to_seconds() * 1e9);
+}
+
+void BusTimingStats::transfer(Stream s, const sc_time& start, uint32_t bytes) {
+    size_t bin = size_t(start.value() / series_bin.value());
+    auto& ser = series[int(s)];
+    if (bin >= ser.size()) ser.resize(bin + 1, 0);
+    ser[bin] += bytes;
+}
+
+void BusTimingStats::latency(Stream s, bool write, double lat_ns) {
     int b = 0;
     while (b + 1 < kLatencyBuckets && lat_ns >= std::ldexp(1.0, b)) ++b;
-    const int w = gp.is_write() ? 1 : 0;
-    ++latency_hist_[int(s)][w][b];
-    latency_sum_ns_[int(s)][w] += lat_ns;
+    const int w = write ? 1 : 0;
+    ++latency_hist[int(s)][w][b];
+    latency_sum_ns[int(s)][w] += lat_ns;
+}
+
+void BusTimingStats::report(nlohmann::json& st) const {
+    for (int k = 0; k < kStreams; ++k)
+        for (int w = 0; w < 2; ++w) {
+            std::string p = std::string("memory.latency.") + stream_name(Stream(k)) + (w ? "_write" : "_read");
+            uint64_t n = 0;
+            for (uint64_t c : latency_hist[k][w]) n += c;
+            int last = kLatencyBuckets - 1;
+            while (last > 0 && latency_hist[k][w][last] == 0) --last;
+            st[p + ".count"] = n;
+            st[p + ".mean_ns"] = n ? latency_sum_ns[k][w] / double(n) : 0.0;
+            st[p + ".log2_ns_buckets"] = std::vector<uint64_t>(latency_hist[k][w].begin(), latency_hist[k][w].begin() + last + 1);
+        }
+    st["memory.series.bin_ns"] = series_bin.to_seconds() * 1e9;
+    for (int k = 0; k < kStreams; ++k)
+        st[std::string("memory.series.") + stream_name(Stream(k)) + "_bytes"] = series[k];
 }
 
 unsigned int MemoryBus::transport_dbg(int, tlm::tlm_generic_payload& gp) {
@@ -161,21 +187,7 @@ void MemoryBus::report(nlohmann::json& st) const {
     st["memory.bytes.total"] = total_bytes();
     st["memory.transactions"] = transactions_;
     st["memory.bus_busy_ns"] = busy_time().to_seconds() * 1e9;
-    // Per-stream latency histograms (log2 ns buckets) and bandwidth over simulated time.
-    for (int k = 0; k < kStreams; ++k)
-        for (int w = 0; w < 2; ++w) {
-            std::string p = std::string("memory.latency.") + stream_name(Stream(k)) + (w ? "_write" : "_read");
-            uint64_t n = 0;
-            for (uint64_t c : latency_hist_[k][w]) n += c;
-            int last = kLatencyBuckets - 1;
-            while (last > 0 && latency_hist_[k][w][last] == 0) --last;
-            st[p + ".count"] = n;
-            st[p + ".mean_ns"] = n ? latency_sum_ns_[k][w] / double(n) : 0.0;
-            st[p + ".log2_ns_buckets"] = std::vector<uint64_t>(latency_hist_[k][w].begin(), latency_hist_[k][w].begin() + last + 1);
-        }
-    st["memory.series.bin_ns"] = series_bin_.to_seconds() * 1e9;
-    for (int k = 0; k < kStreams; ++k)
-        st[std::string("memory.series.") + stream_name(Stream(k)) + "_bytes"] = series_[k];
+    timing_.report(st);  // per-stream latency histograms (log2 ns buckets), bandwidth over simulated time
     st["memory.bus_wait_ns"] = wait_time().to_seconds() * 1e9;
     if (!check_order_) return;
     // Open-loop replay in arrival order (the responses do not feed back into

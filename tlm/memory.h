@@ -27,6 +27,21 @@
 
 namespace stochz {
 
+// What a timed bus measures, shared by the LT MemoryBus and the AT bus
+// (tlm/at_bus.h): per-stream latency histograms (arrival at the bus to
+// completion) and bytes per stream per bin of simulated time (by transfer start).
+struct BusTimingStats {
+    // log2 buckets of nanoseconds: bucket b holds [2^(b-1), 2^b) ns (b = 0: < 1 ns).
+    static constexpr int kLatencyBuckets = 24;
+    std::array<std::array<std::array<uint64_t, kLatencyBuckets>, 2>, kStreams> latency_hist{};
+    std::array<std::array<double, 2>, kStreams> latency_sum_ns{};
+    sc_time series_bin = sc_time(1, sc_core::SC_US);
+    std::array<std::vector<uint64_t>, kStreams> series;
+    void transfer(Stream s, const sc_time& start, uint32_t bytes);
+    void latency(Stream s, bool write, double ns);
+    void report(nlohmann::json& stats) const;  // memory.latency.*, memory.series.*
+};
+
 class Memory : public sc_core::sc_module {
 public:
     tlm_utils::simple_target_socket<Memory> target;
@@ -35,6 +50,7 @@ public:
     // With a DRAM timing model instead of the fixed latency (timed runs only).
     Memory(sc_core::sc_module_name name, uint64_t bytes, const DramConfig& dram, bool timed);
     const DramModel* dram() const { return dram_.get(); }
+    DramModel* dram() { return dram_.get(); }  // timing.mode=at: the AT bus drives it
     void report(nlohmann::json& stats) const;
     uint8_t* data() { return store_.data(); }
     const uint8_t* data() const { return store_.data(); }
@@ -83,14 +99,7 @@ private:
     SlotCalendar calendar_;
     std::array<std::array<uint64_t, 2>, kStreams> bytes_{};
     uint64_t transactions_ = 0;
-    // Latency from arrival at the bus to completion, per stream and direction,
-    // in log2 buckets of nanoseconds: bucket b holds [2^(b-1), 2^b) ns (b = 0: < 1 ns).
-    static constexpr int kLatencyBuckets = 24;
-    std::array<std::array<std::array<uint64_t, kLatencyBuckets>, 2>, kStreams> latency_hist_{};
-    std::array<std::array<double, 2>, kStreams> latency_sum_ns_{};
-    // Bytes per stream per bin of simulated time (by transfer start).
-    sc_time series_bin_ = sc_time(1, sc_core::SC_US);
-    std::array<std::vector<uint64_t>, kStreams> series_;
+    BusTimingStats timing_;
     int trace_ = -1;
     int act_queue_ = -1, act_busy_ = -1, act_bytes_[kStreams] = {-1, -1, -1};  // Activity signals
     uint64_t stall_after_ = UINT64_MAX;

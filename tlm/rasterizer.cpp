@@ -15,7 +15,7 @@ Rasterizer::Rasterizer(sc_module_name name, const Config& cfg, const SamplePatte
                        const TileGeometry& geo, const DepthGlobals& globals)
     : sc_module(name), triangles_in("triangles_in"), tiles_out("tiles_out"), pattern_(pattern), geo_(geo),
       globals_(globals), defocus6_(cfg.raster.defocus_coefficients == 6),
-      format_(cfg.depth.format), timed_(cfg.timed()), clock_mhz_(cfg.timing.clock_mhz),
+      format_(cfg.depth.format), timed_(cfg.timed()), at_mode_(cfg.at()), clock_mhz_(cfg.timing.clock_mhz),
       samples_per_cycle_(cfg.raster.samples_per_cycle),
       setup_time_(cycles(cfg.raster.setup_cycles, cfg.timing.clock_mhz)),
       pipe_(cfg.raster.fifo_depth, 1, cycles(1, cfg.timing.clock_mhz)), debug_stall_(cfg.timing.debug_stall == "rasterizer" ? 1 : cfg.timing.debug_stall == "rasterizer_spin" ? 2 : 0),
@@ -41,7 +41,7 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
         }
     }
     const sc_time now = sc_time_stamp();
-    const sc_time accepted = timed_ ? pipe_.accept(now + delay) : now;
+    const sc_time accepted = timed_ ? pipe_.accept(at_mode_ ? txn.at_arrival : now + delay) : now;
     sc_time t = timed_ ? pipe_.issue(accepted, out_free_) + setup_time_ : now;
     const sc_time started = t - setup_time_;
     ++in_;
@@ -80,9 +80,11 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
                 tile.cov = &cov_;
                 tile.tile_index = uint32_t(geo_.tile_index(tx, ty, g));
                 tile.triangle_id = txn.id;
-                sc_time d = timed_ ? t - now : SC_ZERO_TIME;
+                sc_time d = timed_ && !at_mode_ ? t - now : SC_ZERO_TIME;
+                tile.at_arrival = t;
                 tiles_out.send(tile, d);
-                if (timed_) t = max_t(t, now + d);  // blocked until HiZ accepted it
+                if (at_mode_) t = max_t(t, tile.at_accepted);
+                else if (timed_) t = max_t(t, now + d);  // blocked until HiZ accepted it
             }
         if (!any) ++no_samples_;
     }
@@ -95,7 +97,8 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
             Activity::active()->interval(act_busy_, started, t);
         }
     }
-    delay = timed_ ? accepted - now : SC_ZERO_TIME;
+    txn.at_accepted = accepted;
+    delay = timed_ && !at_mode_ ? accepted - now : SC_ZERO_TIME;
 }
 
 void Rasterizer::report(nlohmann::json& st) const {

@@ -37,6 +37,7 @@ private:
     uint64_t by_kind_[kDepthFunctionKinds] = {};
     DepthFormat format_;
     bool timed_;
+    bool at_mode_ = false;  // timing.mode=at: absolute times on the payloads (TriangleTxn::at_arrival)
     double clock_mhz_;
     uint32_t samples_per_cycle_;
     sc_time setup_time_;

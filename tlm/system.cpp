@@ -11,6 +11,9 @@
 #include "rtl_models/hash.h"
 #include "rtl_models/hiz_zmask.h"
 #include "rtl_models/tile_table.h"
+#include "tlm/at_bus.h"
+#include "tlm/at_cache.h"
+#include "tlm/at_pipeline.h"
 #include "tlm/cache_block.h"
 #include "tlm/codec_unit.h"
 #include "tlm/depth_unit.h"
@@ -92,7 +95,7 @@ std::unique_ptr<Memory> make_memory(const Config& cfg, const MemoryMap& map) {
     DramConfig d = DramConfig::from(t, cfg.memory.channels);
     d.request_bytes = cfg.memory.transaction_bytes;
     d.policy = cfg.memory.page_policy == "closed" ? DramPagePolicy::Closed : DramPagePolicy::Open;
-    return std::make_unique<Memory>("memory", map.end, d, cfg.timed());
+    return std::make_unique<Memory>("memory", map.end, d, cfg.lt());
 }
 
 struct Top : sc_module {
@@ -114,18 +117,27 @@ struct Top : sc_module {
     Watchdog watchdog;
     std::vector<DepthUnit::TileTiming> tile_log;  // drained after every triangle into the activity series
     int act_tiles_ = -1;
+    // timing.mode=at (tlm/at_job.h): the recorder, and the AT blocks that time what it records.
+    bool at_mode = false;
+    std::unique_ptr<AtRecorder> at_rec;
+    AtUnits at_units;
+    std::unique_ptr<AtMemoryBus> at_bus;
+    std::unique_ptr<AtCache> at_cache[kAtCaches];
+    std::unique_ptr<AtHizStage> at_hiz;
+    std::unique_ptr<AtDepthStage> at_depth;
+    AtJob flush_job;
 
     Top(sc_module_name n, const Scene& scene, const Config& cfg, const TileGeometry& g)
         : sc_module(n), geo(g), map(g, hiz_bytes_per_tile(cfg, g)), pattern(int(cfg.scene.spp), cfg.scene.seed),
           globals(frame_depth_globals(scene, cfg)),
           memory_ptr(make_memory(cfg, map)), memory(*memory_ptr),
           bus("bus", map, cfg.memory.transaction_bytes, cfg.memory.bytes_per_cycle, cfg.memory.clock_mhz,
-              cfg.timed()),
+              cfg.lt()),
           codec("codec", cfg, map, pattern, geo, &globals),
-          depth_cache("depth_cache", depth_cache_config(cfg, g), cfg.timing.clock_mhz, cfg.timed(),
+          depth_cache("depth_cache", depth_cache_config(cfg, g), cfg.timing.clock_mhz, cfg.lt(),
                       cfg.memory.transaction_bytes),
-          hiz_cache("hiz_cache", HizUnit::cache_config(cfg), cfg.timing.clock_mhz, cfg.timed(), cfg.memory.transaction_bytes),
-          tile_table_cache("tile_table_cache", cfg.cache.tile_table, cfg.timing.clock_mhz, cfg.timed(),
+          hiz_cache("hiz_cache", HizUnit::cache_config(cfg), cfg.timing.clock_mhz, cfg.lt(), cfg.memory.transaction_bytes),
+          tile_table_cache("tile_table_cache", cfg.cache.tile_table, cfg.timing.clock_mhz, cfg.lt(),
                            cfg.memory.transaction_bytes),
           depth_unit("depth_unit", cfg, map, pattern, geo), shaders(scene.shader_states()),
           shader("fragment_shader", cfg, pattern, geo, &shaders), hiz("hiz", cfg, map),
@@ -201,8 +213,90 @@ struct Top : sc_module {
             // Depth-unit tiles in flight: from issue to the last write of each tile.
             act_tiles_ = Activity::active()->signal("depth_unit.tiles_in_flight", Activity::Kind::Level,
                                                     "depth_unit_tiles_in_flight");
-            depth_unit.record_timing(&tile_log);
-            frontend.after_triangle = [this] { drain_tile_log(); };
+            if (cfg.lt()) {
+                depth_unit.record_timing(&tile_log);
+                frontend.after_triangle = [this] { drain_tile_log(); };
+            }
+        }
+        if (cfg.at()) build_at(cfg, g);
+    }
+
+    // timing.mode=at: the AT blocks beside the functional ones.
+    void build_at(const Config& cfg, const TileGeometry& g) {
+        at_mode = true;
+        at_rec = std::make_unique<AtRecorder>();
+        const sc_time slot = cycles((cfg.memory.transaction_bytes + cfg.memory.bytes_per_cycle - 1) / cfg.memory.bytes_per_cycle,
+                                    cfg.memory.clock_mhz);
+        at_bus = std::make_unique<AtMemoryBus>("at_bus", map, slot, sc_time(cfg.memory.latency_ns, SC_NS), memory.dram());
+        CacheBlock* fn[kAtCaches] = {&depth_cache, &tile_table_cache, &hiz_cache};
+        const uint32_t hit[kAtCaches] = {depth_cache_config(cfg, g).hit_cycles, cfg.cache.tile_table.hit_cycles,
+                                         HizUnit::cache_config(cfg).hit_cycles};
+        const char* names[kAtCaches] = {"at_depth_cache", "at_tile_table_cache", "at_hiz_cache"};
+        for (int i = 0; i < kAtCaches; ++i) {
+            fn[i]->set_at_id(AtCacheId(i));
+            at_cache[i] = std::make_unique<AtCache>(names[i], size_t(fn[i]->model().sets()) * fn[i]->model().ways(), hit[i],
+                                                    cfg.timing.clock_mhz, cfg.memory.transaction_bytes);
+            at_cache[i]->to_bus.bind(at_bus->clients);
+        }
+        at_hiz = std::make_unique<AtHizStage>("at_hiz", cfg.raster.fifo_depth, cfg.hiz.latency_cycles + 1,
+                                              cfg.timing.clock_mhz, at_units);
+        at_depth = std::make_unique<AtDepthStage>("at_depth", cfg.ztest.fifo_depth, cfg.ztest.tiles_in_flight,
+                                                  uint32_t(map.tile_count), cfg.timing.clock_mhz, at_units);
+        for (int i = 0; i < kAtCaches; ++i) {
+            at_hiz->to_cache[i].bind(at_cache[i]->target);
+            at_depth->to_cache[i].bind(at_cache[i]->target);
+        }
+        at_hiz->to_depth.bind(at_depth->tiles_in);
+        hiz.attach_at(at_hiz.get());
+        depth_unit.attach_at(at_depth.get());
+        at_depth->on_feedback = [this](const FeedbackMessage& m) { depth_unit.deliver_feedback(m); };
+        if (act_tiles_ >= 0)
+            at_depth->on_tile_done = [this](const sc_time& issue, const sc_time& done) {
+                Activity::active()->interval(act_tiles_, issue, done);
+            };
+        frontend.on_frame_end = [this](const sc_time&) { return at_frame_end(); };
+    }
+
+    // AT frame end, in the front end's thread: let the pipeline drain, flush
+    // the caches (functionally, recorded), replay the flush, wait for the bus.
+    sc_time at_frame_end() {
+        while (!(at_hiz->idle() && at_depth->idle())) wait(at_hiz->idle_event() | at_depth->idle_event());
+        flush_job.reset();
+        at_rec->swap(&flush_job);
+        const sc_time now = sc_time_stamp();
+        depth_cache.flush(now);
+        hiz_cache.flush(now);
+        tile_table_cache.flush(now);
+        at_rec->swap(nullptr);
+        at_depth->flush(&flush_job);
+        while (!at_depth->idle()) wait(at_depth->idle_event());
+        const sc_time step = sc_time(1, SC_NS);
+        auto busy = [this] {
+            for (auto& c : at_cache)
+                if (!c->idle()) return true;
+            return !at_bus->idle();
+        };
+        while (busy()) wait(step);
+        watchdog.frame_done();
+        sc_time end = max_t(sc_time_stamp(), max_t(at_bus->last_slot_end(), at_depth->last_done()));
+        end = max_t(end, at_units.free_at[int(AtResource::Lanes)]);
+        return end;
+    }
+
+    void report_at(nlohmann::json& flat) const {
+        if (!at_mode) return;
+        at_bus->report(flat);  // the AT bus's timing replaces the functional bus's (none)
+        at_hiz->report(flat);
+        at_depth->report(flat);
+        const char* names[kAtCaches] = {"depth", "tile_table", "hiz"};
+        for (int i = 0; i < kAtCaches; ++i) {
+            const std::string p = std::string("at.cache.") + names[i];
+            flat[p + ".accesses"] = at_cache[i]->accesses();
+            flat[p + ".folded_into_outer_access"] = at_rec->folded[i];
+            flat[p + ".misses"] = at_cache[i]->misses();
+            flat[p + ".port_wait_ns"] = double(at_cache[i]->port_wait_ps()) / 1e3;
+            flat[p + ".hits_waiting_for_fill"] = at_cache[i]->fill_merges();
+            flat[p + ".mean_fill_ns"] = at_cache[i]->misses() ? double(at_cache[i]->fill_ps()) / 1e3 / double(at_cache[i]->misses()) : 0.0;
         }
     }
 
@@ -257,6 +351,7 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     r.height = geo.height;
     r.spp = geo.spp;
     auto top = std::make_unique<Top>("stochz", scene, cfg, geo);
+    AtRecorder::set_active(top->at_rec.get());
     if (opt.keep_triangles) top->frontend.keep_triangles(&r.triangles);
     if (opt.record_decisions) top->hiz.record_decisions(&r.decisions);
     top->frontend.set_progress(opt.progress);
@@ -266,6 +361,7 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     }
     TraceRecorder::set_active(nullptr);
     Activity::set_active(nullptr);
+    AtRecorder::set_active(nullptr);
     if (top->watchdog.tripped() || !top->frontend.finished()) {
         std::string m = top->watchdog.tripped() ? top->watchdog.message()
                                                 : std::string("stall: the kernel ran out of events at ") +
@@ -360,6 +456,7 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     top->tile_table_cache.report(flat, "cache.tile_table");
     top->bus.report(flat);
     top->memory.report(flat);
+    top->report_at(flat);
     if (activity) activity->report(flat);
     struct rusage ru;
     if (getrusage(RUSAGE_SELF, &ru) == 0) flat["frame.peak_rss_kb"] = uint64_t(ru.ru_maxrss);  // Linux: kB

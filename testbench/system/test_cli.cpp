@@ -206,7 +206,7 @@ TEST(CliBadInput, BadConfigValues) {
     expect_bad("run --set hiz.algorithm=zmask --set hiz.zmask_samples=48", "hiz.zmask_samples");
     expect_bad("run --set hiz.algorithm=zmask --set hiz.zmask_layers=5", "hiz.zmask_layers");
     expect_bad("run --set codec.name=zfp", "codec.name");
-    expect_bad("run --set timing.mode=at", "timing.mode");
+    expect_bad("run --set timing.mode=cycle", "timing.mode");
     expect_bad("run --set cache.depth.size_kb=0", "cache.depth.size_kb");
     expect_bad("run --set cache.depth.size_kb=-4", "cache.depth.size_kb");
     expect_bad("run --set cache.depth.size_kb=big", "cache.depth.size_kb");

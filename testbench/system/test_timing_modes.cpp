@@ -47,13 +47,88 @@ TEST(TimingModes, SameDepthBufferAndBytesInEveryModeAndQuantum) {
     }
 }
 
-TEST(TimingModes, ApproximatelyTimedIsRejectedAsNotImplemented) {
-    std::string out = temp_dir("at");
-    CliRun r = run_cli("run --quiet --set timing.mode=at --out " + out, out);
-    EXPECT_EQ(r.rc, 2) << r.err;
-    EXPECT_NE(r.err.find("timing.mode"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("not implemented"), std::string::npos) << r.err;
-    EXPECT_FALSE(fs::exists(out));
+// timing.mode=at runs the functional cores in program order and times what
+// they recorded on the AT blocks: the depth buffer, every byte and every
+// transaction must be the functional run's, for every cache organisation,
+// codec placement and HiZ algorithm (feedback aside: culling follows timing).
+TEST(TimingModes, ApproximatelyTimedGivesTheFunctionalBuffersAndBytes) {
+    struct Case { const char* scene; const char* sets; };
+    const Case cases[] = {
+        {"default.json", ""},
+        {"chess_motion.json", kSmall},
+        {"chess_defocus.json", kSmall},
+        {"render_flow.json", ""},
+        {"default.json", "--preset paper1_do_pre "},
+        {"default.json", "--preset paper1_hybrid "},
+        {"default.json", "--preset paper1_combined_post "},
+        {"default.json", "--preset paper4_packed_zmask "},
+        {"chess_motion.json", "--set scene.width=240 --set scene.height=135 --set hiz.algorithm=tzslice "},
+        {"default.json", "--set cache.depth.line_bytes=256 --set memory.transaction_bytes=32 --set memory.model=gddr6_16g "},
+    };
+    for (const Case& c : cases) {
+        CliRun f = run_scene(c.scene, std::string(c.sets) + "--set timing.mode=functional");
+        CliRun a = run_scene(c.scene, std::string(c.sets) + "--set timing.mode=at");
+        ASSERT_EQ(f.rc, 0) << f.err;
+        ASSERT_EQ(a.rc, 0) << c.scene << " " << c.sets << a.err;
+        EXPECT_EQ(a.stats["depth_buffer"]["hash"], f.stats["depth_buffer"]["hash"]) << c.scene << " " << c.sets;
+        EXPECT_EQ(a.stats["memory"]["bytes"], f.stats["memory"]["bytes"]) << c.scene << " " << c.sets;
+        EXPECT_EQ(a.stats["memory"]["transactions"], f.stats["memory"]["transactions"]) << c.scene << " " << c.sets;
+        EXPECT_GT(sim_ns(a), 0.0);
+        // Every access the functional caches served went through an AT cache port.
+        for (const char* k : {"depth", "tile_table", "hiz"}) {
+            const uint64_t fn = a.stats["cache"][k]["hits"].get<uint64_t>() + a.stats["cache"][k]["misses"].get<uint64_t>();
+            // (a post-cache codec's header access inside a depth-cache miss folds into that miss)
+            EXPECT_GE(a.stats["at"]["cache"][k]["accesses"].get<uint64_t>() +
+                          a.stats["at"]["cache"][k]["folded_into_outer_access"].get<uint64_t>(),
+                      fn) << k << " (flush adds write-backs)";
+        }
+        EXPECT_EQ(a.stats["at"]["hiz"]["tiles"], a.stats["hiz"]["tiles_tested"]);
+    }
+}
+
+// Two timing implementations that share no timing code: with one tile in
+// flight nothing overlaps, so LT's booked times and AT's event-driven times
+// must agree closely; with overlap AT is the reference LT is measured against
+// (docs/PERFORMANCE.md). AT's frame time responds to latency and bandwidth.
+TEST(TimingModes, ApproximatelyTimedAgreesWithLtWithoutOverlapAndRespondsToMemory) {
+    CliRun lt1 = run_scene("default.json", "--set ztest.tiles_in_flight=1");
+    CliRun at1 = run_scene("default.json", "--set ztest.tiles_in_flight=1 --set timing.mode=at");
+    ASSERT_EQ(lt1.rc, 0) << lt1.err;
+    ASSERT_EQ(at1.rc, 0) << at1.err;
+    EXPECT_NEAR(sim_ns(lt1) / sim_ns(at1), 1.0, 0.01) << sim_ns(lt1) << " vs " << sim_ns(at1);
+    CliRun lt = run_scene("default.json", "");
+    CliRun at = run_scene("default.json", "--set timing.mode=at");
+    ASSERT_EQ(at.rc, 0) << at.err;
+    EXPECT_NEAR(sim_ns(lt) / sim_ns(at), 1.0, 0.06) << "LT's overlap error stays bounded";
+    EXPECT_LT(sim_ns(at), sim_ns(at1)) << "tiles in flight overlap their fetches";
+    CliRun slow = run_scene("default.json", "--set timing.mode=at --set memory.latency_ns=400");
+    CliRun narrow = run_scene("default.json", "--set timing.mode=at --set memory.bytes_per_cycle=2");
+    EXPECT_GT(sim_ns(slow), sim_ns(at));
+    EXPECT_GT(sim_ns(narrow), sim_ns(at));
+    EXPECT_EQ(slow.stats["memory"]["bytes"], at.stats["memory"]["bytes"]);
+    // The AT bus measures its own time: busy = transactions x slot, the series sums to the bytes.
+    const double slot_ns = 2.0;  // 64 B at 32 B a cycle, 1000 MHz
+    EXPECT_DOUBLE_EQ(at.stats["memory"]["bus_busy_ns"].get<double>(),
+                     at.stats["memory"]["transactions"].get<double>() * slot_ns);
+    double series = 0;
+    for (const char* k : {"depth_bytes", "hiz_bytes", "tile_table_bytes"})
+        for (auto& v : at.stats["memory"]["series"][k]) series += v.get<double>();
+    EXPECT_EQ(series, at.stats["memory"]["bytes"]["total"].get<double>());
+    EXPECT_LE(at.stats["memory"]["series"]["depth_bytes"].size() * 1000.0, sim_ns(at) + 1000.0);
+}
+
+// Feedback in AT arrives at simulated time: with a very long feedback
+// latency fewer messages land in time, so HiZ culls less; the buffer stays.
+TEST(TimingModes, ApproximatelyTimedFeedbackFollowsSimulatedTime) {
+    CliRun near = run_scene("default.json", "--set timing.mode=at --set hiz.algorithm=feedback --set hiz.feedback_latency_ns=10");
+    CliRun far = run_scene("default.json", "--set timing.mode=at --set hiz.algorithm=feedback --set hiz.feedback_latency_ns=100000");
+    CliRun inst = run_scene("default.json", "--set timing.mode=at --set hiz.algorithm=instant_feedback");
+    ASSERT_EQ(near.rc, 0) << near.err;
+    ASSERT_EQ(far.rc, 0) << far.err;
+    EXPECT_EQ(near.stats["depth_buffer"]["hash"], far.stats["depth_buffer"]["hash"]);
+    EXPECT_EQ(near.stats["depth_buffer"]["hash"], inst.stats["depth_buffer"]["hash"]);
+    EXPECT_GT(near.stats["hiz"]["feedback_applied"].get<uint64_t>(), far.stats["hiz"]["feedback_applied"].get<uint64_t>());
+    EXPECT_GE(inst.stats["hiz"]["tiles_culled"].get<uint64_t>(), far.stats["hiz"]["tiles_culled"].get<uint64_t>());
 }
 
 // The quantum may not exceed the shortest loop closed through simulated
@@ -294,12 +369,15 @@ TEST(TimingModes, BenchRunsEveryModeAsChildProcesses) {
     auto j = nlohmann::json::parse(slurp(out + "/bench.json"));
     EXPECT_EQ(j["hiz_algorithm"], "feedback");
     EXPECT_TRUE(j["same_depth_buffer_hash"].get<bool>());
-    ASSERT_EQ(j["runs"].size(), 3u);
+    ASSERT_EQ(j["runs"].size(), 4u);
     EXPECT_EQ(j["runs"][0]["mode"], "functional");
     EXPECT_EQ(j["runs"][1]["quantum_ns"].get<double>(), 10.0);
     EXPECT_EQ(j["runs"][2]["quantum_ns"].get<double>(), 1000.0);
-    EXPECT_EQ(j["reference"], "lt_q10");
-    EXPECT_EQ(j["runs"][1]["frame_time_error_pct"].get<double>(), 0.0) << "the reference against itself";
+    EXPECT_EQ(j["runs"][3]["mode"], "at");
+    EXPECT_EQ(j["reference"], "at");
+    EXPECT_EQ(j["runs"][3]["frame_time_error_pct"].get<double>(), 0.0) << "the reference against itself";
+    // LT's error against AT is a measurement, not zero; bounded here so a broken mode shows.
+    EXPECT_LT(std::fabs(j["runs"][1]["frame_time_error_pct"].get<double>()), 10.0);
     for (auto& run : j["runs"]) {
         EXPECT_GT(run["wall_s"].get<double>(), 0.0);
         EXPECT_EQ(run["hash"], j["runs"][0]["hash"]);

@@ -1,0 +1,444 @@
+#include "tlm/at_pipeline.h"
+
+namespace stochz {
+
+using namespace sc_core;
+
+namespace {
+AtOpExtension* ext_of(tlm::tlm_generic_payload& gp) {
+    AtOpExtension* e = gp.get_extension<AtOpExtension>();
+    if (!e) {
+        e = new AtOpExtension;
+        gp.set_extension(e);
+    }
+    return e;
+}
+uint64_t ps(const sc_time& t) { return uint64_t(t.to_seconds() * 1e12 + 0.5); }
+}  // namespace
+
+// ---------------------------------------------------------------- runner
+
+AtJobRunner::AtJobRunner(sc_module_name name, int contexts, AtUnits& units)
+    : sc_module(name), units_(units), ctx_(size_t(contexts)), wake_(this, &AtJobRunner::wake_cb) {
+    for (int i = 0; i < kAtCaches; ++i) {
+        to_cache[i].register_nb_transport_bw(this, &AtJobRunner::nb_transport_bw, i);
+        ext_of(ports_[i].token)->tag = uint32_t(i);
+    }
+    for (int c = contexts - 1; c >= 0; --c) {
+        free_ctx_.push_back(c);
+        ext_of(ctx_[size_t(c)].token)->tag = uint32_t(c);
+    }
+}
+
+int AtJobRunner::take_context() {
+    if (free_ctx_.empty()) SC_REPORT_FATAL(name(), "no free context");
+    int c = free_ctx_.back();
+    free_ctx_.pop_back();
+    return c;
+}
+
+void AtJobRunner::release(int ctx) {
+    ctx_[size_t(ctx)].job = nullptr;
+    free_ctx_.push_back(ctx);
+}
+
+void AtJobRunner::retire_job(AtJob* job) {
+    job->finished = true;
+    if (job->outstanding == 0) recycle(job);
+}
+
+void AtJobRunner::run(int ctx, AtJob* job, uint32_t from, uint32_t until) {
+    Ctx& c = ctx_[size_t(ctx)];
+    c.job = job;
+    c.pos = from;
+    c.pending = 0;
+    c.until = until;
+    advance(ctx);
+}
+
+void AtJobRunner::resume(int ctx, uint32_t until) {
+    ctx_[size_t(ctx)].until = until;
+    advance(ctx);
+}
+
+void AtJobRunner::advance(int ctx) {
+    Ctx& c = ctx_[size_t(ctx)];
+    c.blocked = false;
+    AtJob& job = *c.job;
+    const sc_time now = sc_time_stamp();
+    const uint32_t end = std::min<uint32_t>(c.until, uint32_t(job.items.size()));
+    while (c.pos < end) {
+        const AtItem& it = job.items[c.pos];
+        if (it.kind == AtItem::Op) {
+            tlm::tlm_generic_payload* gp;
+            if (pool_.empty()) {
+                owned_.push_back(std::make_unique<tlm::tlm_generic_payload>());
+                gp = owned_.back().get();
+            } else {
+                gp = pool_.back();
+                pool_.pop_back();
+            }
+            AtOpExtension* e = ext_of(*gp);
+            e->item = &it;
+            e->job = &job;
+            e->tag = uint32_t(ctx);
+            gp->set_command(it.write ? tlm::TLM_WRITE_COMMAND : tlm::TLM_READ_COMMAND);
+            gp->set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+            if (it.wait) ++c.pending;
+            ++job.outstanding;
+            ++c.pos;
+            // Oldest tile first: a port's waiting accesses leave in job
+            // order (the later stage of an older tile before the reads of a
+            // younger one, as an in-order pipeline drains), FIFO within a job.
+            const int port = int(it.cache);
+            auto& q = ports_[port].q;
+            auto pos = q.end();
+            while (pos != q.begin() && std::prev(pos)[0]->get_extension<AtOpExtension>()->job->seq > job.seq) --pos;
+            q.insert(pos, gp);
+            send(port);
+            continue;
+        }
+        // Barrier.
+        if (c.pending) {
+            c.blocked = true;
+            return;
+        }
+        if (!barrier_ready(ctx, it)) return;  // parked until its turn
+        sc_time resume_at = now + it.latency;
+        if (it.resource != AtResource::None) resume_at = units_.book(it.resource, now, it.occupancy) + it.latency;
+        ++c.pos;
+        barrier_booked(ctx, it);
+        if (resume_at > now) {
+            wake_.notify(c.token, tlm::BEGIN_REQ, resume_at - now);
+            return;
+        }
+    }
+    if (c.pending) {
+        c.blocked = true;
+        return;
+    }
+    on_stop(ctx);
+}
+
+void AtJobRunner::send(int port) {
+    Port& p = ports_[port];
+    while (!p.busy && !p.q.empty()) {
+        tlm::tlm_generic_payload* gp = p.q.front();
+        p.q.pop_front();
+        tlm::tlm_phase ph = tlm::BEGIN_REQ;
+        sc_time d = SC_ZERO_TIME;
+        tlm::tlm_sync_enum s = to_cache[port]->nb_transport_fw(*gp, ph, d);
+        if (s == tlm::TLM_UPDATED && ph == tlm::END_REQ) {
+            if (d > SC_ZERO_TIME) {  // the port takes it later: hold the next request until then
+                p.busy = true;
+                wake_.notify(p.token, tlm::END_REQ, d);
+            }
+        } else if (s == tlm::TLM_ACCEPTED) {
+            p.busy = true;  // END_REQ comes on the backward path
+        } else {
+            SC_REPORT_FATAL(name(), "unsupported cache return path");
+        }
+    }
+}
+
+void AtJobRunner::wake_cb(tlm::tlm_generic_payload& token, const tlm::tlm_phase& ph) {
+    const int tag = int(ext_of(token)->tag);
+    if (ph == tlm::END_REQ) {
+        ports_[tag].busy = false;
+        send(tag);
+        return;
+    }
+    advance(tag);  // a barrier's time is over
+}
+
+tlm::tlm_sync_enum AtJobRunner::nb_transport_bw(int port, tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_time&) {
+    if (ph == tlm::END_REQ) {
+        ports_[port].busy = false;
+        send(port);
+        return tlm::TLM_ACCEPTED;
+    }
+    if (ph != tlm::BEGIN_RESP) SC_REPORT_FATAL(name(), "unexpected phase from a cache");
+    AtOpExtension* e = ext_of(gp);
+    const AtItem* item = e->item;
+    AtJob* job = const_cast<AtJob*>(e->job);
+    const int ctx = int(e->tag);
+    pool_.push_back(&gp);
+    --job->outstanding;
+    if (item->wait) {
+        Ctx& c = ctx_[size_t(ctx)];
+        if (--c.pending == 0 && c.blocked) advance(ctx);
+    } else if (job->finished && job->outstanding == 0) {
+        recycle(job);
+    }
+    return tlm::TLM_COMPLETED;
+}
+
+// ---------------------------------------------------------------- HiZ stage
+
+AtHizStage::AtHizStage(sc_module_name name, uint32_t fifo_depth, uint32_t tests_in_flight, double clock_mhz,
+                       AtUnits& units)
+    : AtJobRunner(name, int(tests_in_flight), units), to_depth("to_depth"), cycle_(cycles(1, clock_mhz)),
+      fifo_depth_(fifo_depth), slots_(tests_in_flight) {
+    to_depth.register_nb_transport_bw(this, &AtHizStage::depth_bw);
+}
+
+AtJob* AtHizStage::admit(const sc_time& arrival, sc_time& accepted) {
+    accepted = arrival;
+    if (issued_.size() >= fifo_depth_) accepted = max_t(accepted, issued_.front());
+    sc_time earliest = accepted;
+    if (have_issue_) earliest = max_t(earliest, last_issue_ + cycle_);
+    if (earliest > sc_time_stamp()) wait(earliest - sc_time_stamp());
+    if (free_contexts() == 0) {
+        ++slot_waits_;
+        while (free_contexts() == 0) wait(ctx_free_ev_);
+    }
+    last_issue_ = sc_time_stamp();
+    have_issue_ = true;
+    issued_.push_back(last_issue_);
+    if (issued_.size() > fifo_depth_) issued_.pop_front();
+    ++tiles_;
+    AtJob* j;
+    if (pool_.empty()) {
+        owned_.push_back(std::make_unique<AtJob>());
+        j = owned_.back().get();
+    } else {
+        j = pool_.back();
+        pool_.pop_back();
+    }
+    j->reset();
+    j->posted_writes = true;
+    return j;
+}
+
+void AtHizStage::launch(AtJob* job) {
+    const int ctx = take_context();
+    slots_[size_t(ctx)] = Slot{seq_++, false};
+    run(ctx, job, 0, job->forward_at);
+}
+
+void AtHizStage::on_stop(int ctx) {
+    if (slots_[size_t(ctx)].forwarded) {
+        finish(ctx);
+        return;
+    }
+    parked_.push_back(ctx);  // decided: forward in issue order
+    forward_ready();
+}
+
+void AtHizStage::forward_ready() {
+    while (!depth_req_out_ && !parked_.empty()) {
+        size_t k = 0;
+        while (k < parked_.size() && slots_[size_t(parked_[k])].seq != next_forward_) ++k;
+        if (k == parked_.size()) return;  // an earlier tile is still being tested
+        const int ctx = parked_[k];
+        parked_.erase(parked_.begin() + long(k));
+        AtJob* next = job_of(ctx)->next;
+        if (!next) {
+            after_forward(ctx);  // culled (or every sample discarded): nothing goes on
+            continue;
+        }
+        tlm::tlm_generic_payload* gp;
+        if (fwd_pool_.empty()) {
+            fwd_owned_.push_back(std::make_unique<tlm::tlm_generic_payload>());
+            gp = fwd_owned_.back().get();
+        } else {
+            gp = fwd_pool_.back();
+            fwd_pool_.pop_back();
+        }
+        AtOpExtension* e = ext_of(*gp);
+        e->job = next;
+        e->item = nullptr;
+        e->tag = uint32_t(ctx);
+        tlm::tlm_phase ph = tlm::BEGIN_REQ;
+        sc_time d = SC_ZERO_TIME;
+        depth_req_out_ = true;
+        fwd_from_ = sc_time_stamp();
+        tlm::tlm_sync_enum s = to_depth->nb_transport_fw(*gp, ph, d);
+        if (s == tlm::TLM_UPDATED && ph == tlm::END_REQ) {
+            depth_req_out_ = false;
+            after_forward(ctx);
+        } else if (s != tlm::TLM_ACCEPTED) {
+            SC_REPORT_FATAL(name(), "unsupported depth-stage return path");
+        }
+    }
+}
+
+void AtHizStage::after_forward(int ctx) {
+    ++next_forward_;
+    slots_[size_t(ctx)].forwarded = true;
+    resume(ctx, UINT32_MAX);  // the rest of the job: posted coarse writes, TZSLICE's feedback
+}
+
+tlm::tlm_sync_enum AtHizStage::depth_bw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_time&) {
+    if (ph == tlm::END_REQ) {  // the depth FIFO took the tile: the test slot is free
+        depth_req_out_ = false;
+        forward_wait_ps_ += ps(sc_time_stamp() - fwd_from_);
+        after_forward(int(ext_of(gp)->tag));
+        forward_ready();
+        return tlm::TLM_ACCEPTED;
+    }
+    fwd_pool_.push_back(&gp);  // BEGIN_RESP: the depth unit is done with the tile
+    return tlm::TLM_COMPLETED;
+}
+
+void AtHizStage::finish(int ctx) {
+    AtJob* job = job_of(ctx);
+    release(ctx);
+    retire_job(job);
+    ctx_free_ev_.notify();
+    if (idle()) idle_ev_.notify();
+    forward_ready();
+}
+
+void AtHizStage::report(nlohmann::json& st) const {
+    st["at.hiz.tiles"] = tiles_;
+    st["at.hiz.issue_waits_for_test_slot"] = slot_waits_;
+    st["at.hiz.forward_wait_ns"] = double(forward_wait_ps_) / 1e3;
+}
+
+// ---------------------------------------------------------------- depth stage
+
+AtDepthStage::AtDepthStage(sc_module_name name, uint32_t fifo_depth, uint32_t tiles_in_flight, uint32_t tile_count,
+                           double clock_mhz, AtUnits& units)
+    : AtJobRunner(name, int(tiles_in_flight) + 1, units), tiles_in("tiles_in"), fifo_depth_(fifo_depth),
+      cycle_(cycles(1, clock_mhz)), in_flight_(tile_count, 0), ctx_gp_(tiles_in_flight + 1, nullptr),
+      ctx_issue_(tiles_in_flight + 1), tile_contexts_(int(tiles_in_flight)) {
+    tiles_in.register_nb_transport_fw(this, &AtDepthStage::nb_transport_fw);
+    SC_HAS_PROCESS(AtDepthStage);
+    SC_METHOD(try_issue);
+    sensitive << issue_ev_;
+    dont_initialize();
+}
+
+AtJob* AtDepthStage::new_job() {
+    AtJob* j;
+    if (pool_.empty()) {
+        owned_.push_back(std::make_unique<AtJob>());
+        j = owned_.back().get();
+    } else {
+        j = pool_.back();
+        pool_.pop_back();
+    }
+    j->reset();
+    return j;
+}
+
+tlm::tlm_sync_enum AtDepthStage::nb_transport_fw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_time&) {
+    if (ph == tlm::END_RESP) return tlm::TLM_COMPLETED;
+    if (ph != tlm::BEGIN_REQ) SC_REPORT_FATAL(name(), "unexpected phase");
+    AtJob* job = const_cast<AtJob*>(ext_of(gp)->job);
+    issue_ev_.notify(SC_ZERO_TIME);
+    if (fifo_.size() < fifo_depth_ && !parked_) {
+        fifo_.push_back({job, &gp});
+        ph = tlm::END_REQ;
+        return tlm::TLM_UPDATED;
+    }
+    ++fifo_full_;
+    parked_ = &gp;  // END_REQ when a tile leaves the FIFO
+    return tlm::TLM_ACCEPTED;
+}
+
+void AtDepthStage::try_issue() {
+    while (!fifo_.empty()) {
+        const sc_time now = sc_time_stamp();
+        if (have_issue_ && now < last_issue_ + cycle_) {
+            issue_ev_.notify(last_issue_ + cycle_ - now);
+            return;
+        }
+        if (window_.size() >= size_t(tile_contexts_)) return;  // woken when the oldest tile is done
+        const Entry e = fifo_.front();
+        if (in_flight_[e.job->tile]) {  // scoreboard: the previous access to this tile is in flight
+            if (!head_blocked_) ++interlock_waits_;
+            head_blocked_ = true;
+            return;
+        }
+        head_blocked_ = false;
+        fifo_.pop_front();
+        last_issue_ = now;
+        have_issue_ = true;
+        ++tiles_;
+        if (parked_) {
+            tlm::tlm_generic_payload* p = parked_;
+            parked_ = nullptr;
+            fifo_.push_back({const_cast<AtJob*>(ext_of(*p)->job), p});
+            tlm::tlm_phase ph = tlm::END_REQ;
+            sc_time d = SC_ZERO_TIME;
+            tiles_in->nb_transport_bw(*p, ph, d);
+        }
+        const int ctx = take_context();
+        ++busy_tiles_;
+        ctx_gp_[size_t(ctx)] = e.gp;
+        ctx_issue_[size_t(ctx)] = now;
+        ++in_flight_[e.job->tile];
+        e.job->seq = tiles_ - 1;
+        window_.push_back(false);
+        run(ctx, e.job, 0, UINT32_MAX);
+    }
+}
+
+bool AtDepthStage::barrier_ready(int ctx, const AtItem& it) {
+    if (it.resource != AtResource::Compute || job_of(ctx)->seq == next_compute_) return true;
+    compute_parked_.push_back(ctx);
+    return false;
+}
+
+void AtDepthStage::barrier_booked(int, const AtItem& it) {
+    if (it.resource != AtResource::Compute) return;
+    ++next_compute_;
+    for (size_t i = 0; i < compute_parked_.size(); ++i) {
+        const int c = compute_parked_[i];
+        if (job_of(c)->seq != next_compute_) continue;
+        compute_parked_.erase(compute_parked_.begin() + long(i));
+        continue_at_barrier(c);  // its turn: books the ALUs now
+        return;
+    }
+}
+
+void AtDepthStage::flush(AtJob* job) {
+    flush_ctx_ = take_context();
+    run(flush_ctx_, job, 0, UINT32_MAX);
+}
+
+void AtDepthStage::on_stop(int ctx) {
+    AtJob* job = job_of(ctx);
+    const sc_time now = sc_time_stamp();
+    last_done_ = max_t(last_done_, now);
+    if (ctx == flush_ctx_) {
+        flush_ctx_ = -1;
+        release(ctx);
+        job->finished = true;  // owned by the caller
+        idle_ev_.notify();
+        return;
+    }
+    --in_flight_[job->tile];
+    --busy_tiles_;
+    window_[size_t(job->seq - window_base_)] = true;
+    while (!window_.empty() && window_.front()) {
+        window_.pop_front();
+        ++window_base_;
+    }
+    if (on_feedback)
+        for (const FeedbackMessage& m : job->feedback) on_feedback(m);
+    if (job->early_shade > SC_ZERO_TIME) units_.book(AtResource::Lanes, now, job->early_shade);
+    if (on_tile_done) on_tile_done(ctx_issue_[size_t(ctx)], now);
+    tlm::tlm_generic_payload* gp = ctx_gp_[size_t(ctx)];
+    release(ctx);
+    retire_job(job);
+    tlm::tlm_phase ph = tlm::BEGIN_RESP;
+    sc_time d = SC_ZERO_TIME;
+    tiles_in->nb_transport_bw(*gp, ph, d);
+    issue_ev_.notify(SC_ZERO_TIME);
+    if (idle()) idle_ev_.notify();
+}
+
+void AtDepthStage::report(nlohmann::json& st) const {
+    st["at.depth.tiles"] = tiles_;
+    st["at.depth.interlock_waits"] = interlock_waits_;
+    st["at.depth.fifo_full"] = fifo_full_;
+    st["at.units.compute_busy_ns"] = double(units_.busy_ps[int(AtResource::Compute)]) / 1e3;
+    st["at.units.compressor_busy_ns"] = double(units_.busy_ps[int(AtResource::Compressor)]) / 1e3;
+    st["at.units.decompressor_busy_ns"] = double(units_.busy_ps[int(AtResource::Decompressor)]) / 1e3;
+    st["at.units.shader_lanes_busy_ns"] = double(units_.busy_ps[int(AtResource::Lanes)]) / 1e3;
+}
+
+}  // namespace stochz
