@@ -2,6 +2,9 @@
 
 #include <cstring>
 
+#include "tlm/activity.h"
+#include "tlm/trace.h"
+
 namespace stochz {
 
 using namespace sc_core;
@@ -25,6 +28,14 @@ AtMemoryBus::AtMemoryBus(sc_module_name name, const MemoryMap& map, sc_time slot
     timing_only_ = true;
     map_ = map;
     dram_ = dram;
+    if (TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
+    if (Activity::active()) {
+        Activity& a = *Activity::active();
+        act_queue_ = a.signal("bus.queue", Activity::Kind::Level, "bus");
+        act_busy_ = a.signal("bus.busy", Activity::Kind::Busy);
+        for (int k = 0; k < kStreams; ++k)
+            act_bytes_[k] = a.signal(std::string("bus.bytes_") + stream_name(Stream(k)), Activity::Kind::Counter);
+    }
 }
 
 void AtMemoryBus::report(nlohmann::json& st) const {
@@ -86,8 +97,19 @@ void AtMemoryBus::grant() {
     const sc_time now = sc_time_stamp();
     wait_ += now - arrival_[r.gp];
     if (timing_only_) {
-        timing_.transfer(map_.stream_of(a), now, uint32_t(len));
+        const Stream s = map_.stream_of(a);
+        timing_.transfer(s, now, uint32_t(len));
         gp.set_response_status(tlm::TLM_OK_RESPONSE);
+        if (act_queue_ >= 0) {
+            Activity& act = *Activity::active();
+            act.interval(act_queue_, arrival_[r.gp], now);  // waiting for the grant
+            act.interval(act_busy_, now, now + slot_);
+            act.add(act_bytes_[int(s)], now + slot_, int32_t(len));
+        }
+        if (trace_ >= 0) {
+            static const char* names[kStreams][2] = {{"depth R", "depth W"}, {"hiz R", "hiz W"}, {"tile table R", "tile table W"}};
+            TraceRecorder::active()->complete(trace_, names[int(s)][gp.is_write() ? 1 : 0], now, now + slot_, a);
+        }
     } else if (a + len > store_.size() || a + len < a) {
         gp.set_response_status(tlm::TLM_ADDRESS_ERROR_RESPONSE);
     } else {

@@ -70,6 +70,8 @@ private:
     DramModel* dram_ = nullptr;
     BusTimingStats timing_;
     sc_time wait_, last_end_;
+    // Observability (pipeline bus): trace track and activity signals, as the LT bus's.
+    int trace_ = -1, act_queue_ = -1, act_busy_ = -1, act_bytes_[kStreams] = {-1, -1, -1};
     sc_time slot_, latency_;
     tlm_utils::peq_with_cb_and_phase<AtMemoryBus> req_peq_, resp_peq_;
     std::unordered_map<tlm::tlm_generic_payload*, int> id_of_;

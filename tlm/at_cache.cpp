@@ -2,6 +2,8 @@
 
 #include <memory>
 
+#include "tlm/trace.h"
+
 namespace stochz {
 
 using namespace sc_core;
@@ -33,6 +35,7 @@ AtCache::AtCache(sc_module_name name, size_t frames, uint32_t hit_cycles, double
       evt_peq_(this, &AtCache::evt_cb) {
     target.register_nb_transport_fw(this, &AtCache::nb_transport_fw);
     to_bus.register_nb_transport_bw(this, &AtCache::nb_transport_bw);
+    if (TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
 }
 
 tlm::tlm_sync_enum AtCache::nb_transport_fw(int id, tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_time& d) {
@@ -116,6 +119,7 @@ void AtCache::fill_done(uint32_t op) {
     const sc_time t = sc_time_stamp() + o.item->extra;
     const uint32_t f = o.item->slot;
     fill_ps_ += uint64_t((t - o.start).to_seconds() * 1e12 + 0.5);
+    if (trace_ >= 0) TraceRecorder::active()->complete(trace_, o.item->write ? "write miss" : "read miss", o.start, t, o.job->tile);
     ready_[f] = max_t(ready_[f], t);
     respond(op, t + hit_time_);
     if (--fill_count_[f] == 0) {

@@ -94,6 +94,7 @@ private:
     std::vector<std::unique_ptr<tlm::tlm_generic_payload>> owned_;
     uint64_t accesses_ = 0, misses_ = 0, fill_merges_ = 0, port_wait_ps_ = 0, fill_ps_ = 0;
     uint64_t in_flight_ = 0;
+    int trace_ = -1;
 };
 
 }  // namespace stochz

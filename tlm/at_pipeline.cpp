@@ -1,5 +1,7 @@
 #include "tlm/at_pipeline.h"
 
+#include "tlm/trace.h"
+
 namespace stochz {
 
 using namespace sc_core;
@@ -180,6 +182,7 @@ AtHizStage::AtHizStage(sc_module_name name, uint32_t fifo_depth, uint32_t tests_
     : AtJobRunner(name, int(tests_in_flight), units), to_depth("to_depth"), cycle_(cycles(1, clock_mhz)),
       fifo_depth_(fifo_depth), slots_(tests_in_flight) {
     to_depth.register_nb_transport_bw(this, &AtHizStage::depth_bw);
+    if (TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
 }
 
 AtJob* AtHizStage::admit(const sc_time& arrival, sc_time& accepted) {
@@ -212,7 +215,7 @@ AtJob* AtHizStage::admit(const sc_time& arrival, sc_time& accepted) {
 
 void AtHizStage::launch(AtJob* job) {
     const int ctx = take_context();
-    slots_[size_t(ctx)] = Slot{seq_++, false};
+    slots_[size_t(ctx)] = Slot{seq_++, false, sc_time_stamp()};
     run(ctx, job, 0, job->forward_at);
 }
 
@@ -265,6 +268,9 @@ void AtHizStage::forward_ready() {
 
 void AtHizStage::after_forward(int ctx) {
     ++next_forward_;
+    if (trace_ >= 0)
+        TraceRecorder::active()->complete(trace_, job_of(ctx)->next ? "test" : "test (culled)", slots_[size_t(ctx)].issued,
+                                          sc_time_stamp(), job_of(ctx)->tile);
     slots_[size_t(ctx)].forwarded = true;
     resume(ctx, UINT32_MAX);  // the rest of the job: posted coarse writes, TZSLICE's feedback
 }
@@ -304,6 +310,7 @@ AtDepthStage::AtDepthStage(sc_module_name name, uint32_t fifo_depth, uint32_t ti
       cycle_(cycles(1, clock_mhz)), in_flight_(tile_count, 0), ctx_gp_(tiles_in_flight + 1, nullptr),
       ctx_issue_(tiles_in_flight + 1), tile_contexts_(int(tiles_in_flight)) {
     tiles_in.register_nb_transport_fw(this, &AtDepthStage::nb_transport_fw);
+    if (TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
     SC_HAS_PROCESS(AtDepthStage);
     SC_METHOD(try_issue);
     sensitive << issue_ev_;
@@ -421,6 +428,7 @@ void AtDepthStage::on_stop(int ctx) {
         for (const FeedbackMessage& m : job->feedback) on_feedback(m);
     if (job->early_shade > SC_ZERO_TIME) units_.book(AtResource::Lanes, now, job->early_shade);
     if (on_tile_done) on_tile_done(ctx_issue_[size_t(ctx)], now);
+    if (trace_ >= 0) TraceRecorder::active()->complete(trace_, "tile", ctx_issue_[size_t(ctx)], now, job->tile);
     tlm::tlm_generic_payload* gp = ctx_gp_[size_t(ctx)];
     release(ctx);
     retire_job(job);

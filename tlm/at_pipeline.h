@@ -135,7 +135,8 @@ private:
     void after_forward(int ctx);
     tlm::tlm_sync_enum depth_bw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_core::sc_time& d);
     void finish(int ctx);
-    struct Slot { uint64_t seq = 0; bool forwarded = false; };
+    struct Slot { uint64_t seq = 0; bool forwarded = false; sc_core::sc_time issued; };
+    int trace_ = -1;
     std::vector<std::unique_ptr<tlm::tlm_generic_payload>> fwd_owned_;
     std::vector<tlm::tlm_generic_payload*> fwd_pool_;
     sc_core::sc_time cycle_, last_issue_;
@@ -198,6 +199,7 @@ private:
     sc_core::sc_event issue_ev_, idle_ev_;
     std::vector<AtJob*> pool_;
     std::vector<std::unique_ptr<AtJob>> owned_;
+    int trace_ = -1;
     int flush_ctx_ = -1;  // one context beyond tiles_in_flight replays the flush
     int busy_tiles_ = 0, tile_contexts_;
     sc_core::sc_time last_done_;

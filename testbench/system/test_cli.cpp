@@ -325,6 +325,34 @@ TEST(Cli, PerfettoTraceHoldsEveryBlocksTimeline) {
     fs::remove_all(out);
 }
 
+// In AT the timeline comes from the AT blocks: one bus event per transaction,
+// one depth-stage event per tile, one HiZ-stage event per tested tile.
+TEST(Cli, PerfettoTraceInApproximatelyTimedMode) {
+    std::string out = temp_dir("trace_at");
+    CliRun r = run_cli("run --quiet --trace perfetto --set timing.mode=at --out " + out, out);
+    ASSERT_EQ(r.rc, 0) << r.err;
+    auto t = nlohmann::json::parse(slurp(out + "/trace.json"));
+    std::map<int, std::string> tracks;
+    std::map<std::string, size_t> per_track;
+    double last_end = 0;
+    for (const auto& e : t["traceEvents"]) {
+        if (e["ph"] == "M") {
+            std::string n = e["args"]["name"];
+            tracks[e["tid"].get<int>()] = n.substr(0, n.find(" #"));
+            continue;
+        }
+        ++per_track[tracks.at(e["tid"].get<int>())];
+        last_end = std::max(last_end, e["ts"].get<double>() + e["dur"].get<double>());
+    }
+    EXPECT_EQ(per_track["stochz.rasterizer"], r.stats["raster"]["triangles_in"].get<size_t>());
+    EXPECT_EQ(per_track["stochz.at_bus"], r.stats["memory"]["transactions"].get<size_t>());
+    EXPECT_EQ(per_track["stochz.at_depth"], r.stats["ztest"]["tiles"].get<size_t>());
+    EXPECT_EQ(per_track["stochz.at_hiz"], r.stats["hiz"]["tiles_tested"].get<size_t>());
+    EXPECT_GT(per_track["stochz.at_depth_cache"], 0u) << "misses";
+    EXPECT_LE(last_end, r.stats["frame"]["simulated_ns"].get<double>() / 1e3 + 1e-6);
+    fs::remove_all(out);
+}
+
 TEST(Cli, DramChannelsShortenABandwidthBoundFrame) {
     auto t = [](const std::string& sets) {
         CliRun r = run_default(sets);

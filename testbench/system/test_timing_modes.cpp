@@ -268,9 +268,10 @@ TEST(TimingModes, QueueOccupancySeries) {
 
 // trace.vcd parses as VCD: header, one $var per signal, increasing
 // timestamps, well-formed values; the bus byte counters end at stats.json's bytes.
-TEST(TimingModes, VcdTraceParsesAndAgreesWithStats) {
+namespace {
+void check_vcd(const std::string& sets) {
     std::string out = temp_dir("vcd");
-    CliRun r = run_cli("run --quiet --trace vcd --out " + out, out);
+    CliRun r = run_cli("run --quiet --trace vcd " + sets + " --out " + out, out);
     ASSERT_EQ(r.rc, 0) << r.err;
     std::istringstream in(slurp(out + "/trace.vcd"));
     std::string line;
@@ -360,6 +361,11 @@ TEST(TimingModes, VcdTraceParsesAndAgreesWithStats) {
     EXPECT_EQ(f.rc, 2);
     fs::remove_all(out2);
 }
+}  // namespace
+
+TEST(TimingModes, VcdTraceParsesAndAgreesWithStats) { check_vcd(""); }
+// The AT blocks (tlm/at_bus.h, tlm/at_pipeline.h) write the same signals.
+TEST(TimingModes, VcdTraceParsesAndAgreesWithStatsInAt) { check_vcd("--set timing.mode=at"); }
 
 TEST(TimingModes, BenchRunsEveryModeAsChildProcesses) {
     std::string out = temp_dir("bench");
