@@ -74,6 +74,7 @@ struct AtJob {
     // of it is still at a cache (posted ones outlive the job's stage).
     uint32_t outstanding = 0;
     bool finished = false;
+    bool computed = false;  // depth jobs: booked its (first) Compute barrier
 
     void reset() {
         items.clear();
@@ -85,6 +86,7 @@ struct AtJob {
         posted_writes = false;
         outstanding = 0;
         finished = false;
+        computed = false;
     }
 };
 

@@ -308,7 +308,7 @@ AtDepthStage::AtDepthStage(sc_module_name name, uint32_t fifo_depth, uint32_t ti
                            double clock_mhz, AtUnits& units)
     : AtJobRunner(name, int(tiles_in_flight) + 1, units), tiles_in("tiles_in"), fifo_depth_(fifo_depth),
       cycle_(cycles(1, clock_mhz)), in_flight_(tile_count, 0), ctx_gp_(tiles_in_flight + 1, nullptr),
-      ctx_issue_(tiles_in_flight + 1), tile_contexts_(int(tiles_in_flight)) {
+      ctx_issue_(tiles_in_flight + 1), tile_contexts_(int(tiles_in_flight)), in_peq_(this, &AtDepthStage::in_cb) {
     tiles_in.register_nb_transport_fw(this, &AtDepthStage::nb_transport_fw);
     if (TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
     SC_HAS_PROCESS(AtDepthStage);
@@ -330,19 +330,38 @@ AtJob* AtDepthStage::new_job() {
     return j;
 }
 
-tlm::tlm_sync_enum AtDepthStage::nb_transport_fw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_time&) {
+tlm::tlm_sync_enum AtDepthStage::nb_transport_fw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_time& d) {
     if (ph == tlm::END_RESP) return tlm::TLM_COMPLETED;
     if (ph != tlm::BEGIN_REQ) SC_REPORT_FATAL(name(), "unexpected phase");
+    if (d > SC_ZERO_TIME) {  // arrives later: the PEQ holds it until then
+        in_peq_.notify(gp, ph, d);
+        return tlm::TLM_ACCEPTED;
+    }
+    if (arrive(gp)) {
+        ph = tlm::END_REQ;
+        return tlm::TLM_UPDATED;
+    }
+    return tlm::TLM_ACCEPTED;
+}
+
+void AtDepthStage::in_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase&) {
+    if (!arrive(gp)) return;
+    tlm::tlm_phase ph = tlm::END_REQ;
+    sc_time d = SC_ZERO_TIME;
+    tiles_in->nb_transport_bw(gp, ph, d);
+}
+
+bool AtDepthStage::arrive(tlm::tlm_generic_payload& gp) {
     AtJob* job = const_cast<AtJob*>(ext_of(gp)->job);
     issue_ev_.notify(SC_ZERO_TIME);
     if (fifo_.size() < fifo_depth_ && !parked_) {
         fifo_.push_back({job, &gp});
-        ph = tlm::END_REQ;
-        return tlm::TLM_UPDATED;
+        return true;
     }
+    if (parked_) SC_REPORT_FATAL(name(), "a second tile sent before END_REQ of the first");
     ++fifo_full_;
     parked_ = &gp;  // END_REQ when a tile leaves the FIFO
-    return tlm::TLM_ACCEPTED;
+    return false;
 }
 
 void AtDepthStage::try_issue() {
@@ -383,15 +402,29 @@ void AtDepthStage::try_issue() {
     }
 }
 
+// Only a job's first Compute barrier is ordered; a job that ends without one
+// passes its turn when it ends.
 bool AtDepthStage::barrier_ready(int ctx, const AtItem& it) {
-    if (it.resource != AtResource::Compute || job_of(ctx)->seq == next_compute_) return true;
+    const AtJob* j = job_of(ctx);
+    if (it.resource != AtResource::Compute || j->computed || j->seq == next_compute_) return true;
     compute_parked_.push_back(ctx);
     return false;
 }
 
-void AtDepthStage::barrier_booked(int, const AtItem& it) {
-    if (it.resource != AtResource::Compute) return;
+void AtDepthStage::barrier_booked(int ctx, const AtItem& it) {
+    AtJob* j = job_of(ctx);
+    if (it.resource != AtResource::Compute || j->computed) return;
+    j->computed = true;
+    pass_compute_turn(j->seq);
+}
+
+void AtDepthStage::pass_compute_turn(uint64_t seq) {
+    if (seq != next_compute_) {  // ended without computing before its turn
+        compute_skipped_.insert(seq);
+        return;
+    }
     ++next_compute_;
+    while (compute_skipped_.erase(next_compute_)) ++next_compute_;
     for (size_t i = 0; i < compute_parked_.size(); ++i) {
         const int c = compute_parked_[i];
         if (job_of(c)->seq != next_compute_) continue;
@@ -419,6 +452,7 @@ void AtDepthStage::on_stop(int ctx) {
     }
     --in_flight_[job->tile];
     --busy_tiles_;
+    if (!job->computed) pass_compute_turn(job->seq);
     window_[size_t(job->seq - window_base_)] = true;
     while (!window_.empty() && window_.front()) {
         window_.pop_front();

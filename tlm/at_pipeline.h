@@ -28,6 +28,7 @@
 #include <deque>
 #include <functional>
 #include <memory>
+#include <unordered_set>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -179,6 +180,10 @@ private:
     // The depth-test ALUs take tiles in issue order, as the LT depth unit does.
     bool barrier_ready(int ctx, const AtItem& it) override;
     void barrier_booked(int ctx, const AtItem& it) override;
+    void pass_compute_turn(uint64_t seq);
+    std::unordered_set<uint64_t> compute_skipped_;
+    bool arrive(tlm::tlm_generic_payload& gp);  // into the FIFO (true) or parked
+    void in_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase& ph);
     uint64_t next_compute_ = 0;
     // Tiles retire in issue order (as LT's InOrderPipe): tile k + tiles_in_flight
     // issues once tile k is done. Per issued, not yet retired tile: done?
@@ -202,6 +207,7 @@ private:
     int trace_ = -1;
     int flush_ctx_ = -1;  // one context beyond tiles_in_flight replays the flush
     int busy_tiles_ = 0, tile_contexts_;
+    tlm_utils::peq_with_cb_and_phase<AtDepthStage> in_peq_;  // BEGIN_REQs sent with a delay
     sc_core::sc_time last_done_;
     uint64_t tiles_ = 0, interlock_waits_ = 0, fifo_full_ = 0;
 };

@@ -143,8 +143,9 @@ void BusTimingStats::transfer(Stream s, const sc_time& start, uint32_t bytes) {
 }
 
 void BusTimingStats::latency(Stream s, bool write, double lat_ns) {
-    int b = 0;
-    while (b + 1 < kLatencyBuckets && lat_ns >= std::ldexp(1.0, b)) ++b;
+    // Bucket b >= 1 holds [2^(b-1), 2^b): the bit width of floor(lat) (the bounds are integers).
+    const uint64_t f = lat_ns >= 1.0 ? uint64_t(lat_ns) : 0;
+    const int b = std::min(kLatencyBuckets - 1, f ? 64 - __builtin_clzll(f) : 0);
     const int w = write ? 1 : 0;
     ++latency_hist[int(s)][w][b];
     latency_sum_ns[int(s)][w] += lat_ns;

@@ -67,11 +67,23 @@ public:
     // returns the start. Intervals ending before `horizon` are forgotten
     // (no request can arrive before the global time).
     sc_time book(const sc_time& arrival, const sc_time& length, const sc_time& horizon) {
-        prune(horizon);
         const uint64_t s = arrival.value();
         uint64_t start = s;
         const uint64_t L = length.value();
         if (L == 0) return arrival;
+        // Fast path: at or after everything booked (the common case): extend
+        // or append the last interval without a search.
+        if (!busy_.empty() && s >= last_end_) {
+            auto last = std::prev(busy_.end());
+            if (s == last_end_) last->second = s + L;
+            else busy_.emplace_hint(busy_.end(), s, s + L);
+            last_end_ = s + L;
+            busy_total_ += L;
+            ++bookings_;
+            if ((bookings_ & 255) == 0) prune(horizon);
+            return arrival;
+        }
+        prune(horizon);
         // First interval that ends after start.
         auto it = busy_.upper_bound(start);
         if (it != busy_.begin()) {
@@ -95,6 +107,7 @@ public:
 private:
     void insert(uint64_t s, uint64_t e) {
         busy_total_ += e - s;
+        last_end_ = std::max(last_end_, e);
         auto it = busy_.lower_bound(s);
         // merge with neighbours that touch
         if (it != busy_.begin()) {
@@ -110,10 +123,15 @@ private:
         while (!busy_.empty() && busy_.begin()->second < h) busy_.erase(busy_.begin());
     }
     std::map<uint64_t, uint64_t> busy_;  // start -> end (kernel time units)
+    uint64_t last_end_ = 0;              // end of the last interval (busy_ non-empty)
     uint64_t bookings_ = 0, waited_ = 0, busy_total_ = 0;
 };
 
-// Cycles at a clock in MHz as sc_time.
-inline sc_time cycles(double n, double clock_mhz) { return sc_time(n * 1000.0 / clock_mhz, sc_core::SC_NS); }
+// Cycles at a clock in MHz as sc_time (rounded to the kernel's resolution as
+// sc_time(double, SC_NS) rounds; computed directly: this is on every tile's path).
+inline sc_time cycles(double n, double clock_mhz) {
+    static const double units_per_ns = 1e-9 / sc_core::sc_get_time_resolution().to_seconds();
+    return sc_time::from_value(uint64_t(n * 1000.0 / clock_mhz * units_per_ns + 0.5));
+}
 
 }  // namespace stochz
