@@ -9,6 +9,24 @@ namespace stochz {
 
 using namespace sc_core;
 
+namespace {
+// The bus's own note on a request: which initiator sent it, and when it arrived.
+struct AtBusTag : tlm::tlm_extension<AtBusTag> {
+    int id = 0;
+    sc_time arrival;
+    tlm::tlm_extension_base* clone() const override { return new AtBusTag(*this); }
+    void copy_from(const tlm::tlm_extension_base& e) override { *this = static_cast<const AtBusTag&>(e); }
+};
+AtBusTag& tag(tlm::tlm_generic_payload& gp) {
+    AtBusTag* t = gp.get_extension<AtBusTag>();
+    if (!t) {
+        t = new AtBusTag;
+        gp.set_extension(t);
+    }
+    return *t;
+}
+}  // namespace
+
 AtMemoryBus::AtMemoryBus(sc_module_name name, uint64_t bytes, sc_time slot, sc_time read_latency)
     : sc_module(name), clients("clients"), store_(bytes, 0), slot_(slot), latency_(read_latency),
       req_peq_(this, &AtMemoryBus::req_cb), resp_peq_(this, &AtMemoryBus::resp_cb) {
@@ -47,8 +65,9 @@ void AtMemoryBus::report(nlohmann::json& st) const {
 tlm::tlm_sync_enum AtMemoryBus::nb_transport_fw(int id, tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph,
                                                  sc_time& d) {
     if (ph == tlm::BEGIN_REQ) {
-        id_of_[&gp] = id;
-        arrival_[&gp] = sc_time_stamp() + d;
+        AtBusTag& t = tag(gp);
+        t.id = id;
+        t.arrival = sc_time_stamp() + d;
         req_peq_.notify(gp, ph, d);
         return tlm::TLM_ACCEPTED;
     }
@@ -62,14 +81,14 @@ tlm::tlm_sync_enum AtMemoryBus::nb_transport_fw(int id, tlm::tlm_generic_payload
 
 void AtMemoryBus::req_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase& ph) {
     if (ph == tlm::BEGIN_REQ) {
-        waiting_.push_back({&gp, id_of_[&gp], seq_++});
+        waiting_.push_back({&gp, tag(gp).id, seq_++});
         if (waiting_.size() > max_waiting_) max_waiting_ = waiting_.size();
         // Arbitrate a delta later, once every request of this instant has arrived.
         grant_ev_.notify(SC_ZERO_TIME);
         return;
     }
     // END_RESP: that initiator's response channel is free again.
-    const int id = id_of_[&gp];
+    const int id = tag(gp).id;
     resp_busy_[size_t(id)] = false;
     send_resp(id);
 }
@@ -80,7 +99,8 @@ void AtMemoryBus::grant() {
     const int n = int(clients.size());
     size_t best = 0;
     for (size_t i = 1; i < waiting_.size(); ++i) {
-        const sc_time ai = arrival_[waiting_[i].gp], ab = arrival_[waiting_[best].gp];
+        const sc_time& ai = tag(*waiting_[i].gp).arrival;
+        const sc_time& ab = tag(*waiting_[best].gp).arrival;
         if (ai < ab) { best = i; continue; }
         if (ai > ab) continue;
         auto rank = [&](int id) { return (id - last_id_ - 1 + 2 * n) % n; };
@@ -95,14 +115,14 @@ void AtMemoryBus::grant() {
     tlm::tlm_generic_payload& gp = *r.gp;
     const uint64_t a = gp.get_address(), len = gp.get_data_length();
     const sc_time now = sc_time_stamp();
-    wait_ += now - arrival_[r.gp];
+    wait_ += now - tag(*r.gp).arrival;
     if (timing_only_) {
         const Stream s = map_.stream_of(a);
         timing_.transfer(s, now, uint32_t(len));
         gp.set_response_status(tlm::TLM_OK_RESPONSE);
         if (act_queue_ >= 0) {
             Activity& act = *Activity::active();
-            act.interval(act_queue_, arrival_[r.gp], now);  // waiting for the grant
+            act.interval(act_queue_, tag(*r.gp).arrival, now);  // waiting for the grant
             act.interval(act_busy_, now, now + slot_);
             act.add(act_bytes_[int(s)], now + slot_, int32_t(len));
         }
@@ -137,13 +157,13 @@ void AtMemoryBus::slot_end() {
         lat = gp->is_read() && done_ps > now_ps ? sc_time(double(done_ps - now_ps), SC_PS) : SC_ZERO_TIME;
     }
     if (timing_only_)
-        timing_.latency(map_.stream_of(gp->get_address()), gp->is_write(), (now + lat - arrival_[gp]).to_seconds() * 1e9);
+        timing_.latency(map_.stream_of(gp->get_address()), gp->is_write(), (now + lat - tag(*gp).arrival).to_seconds() * 1e9);
     resp_peq_.notify(*gp, tlm::BEGIN_RESP, lat);
     grant_ev_.notify(SC_ZERO_TIME);
 }
 
 void AtMemoryBus::resp_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase&) {
-    const int id = id_of_[&gp];
+    const int id = tag(gp).id;
     if (resp_q_.size() <= size_t(id)) {
         resp_q_.resize(size_t(id) + 1);
         resp_busy_.resize(size_t(id) + 1, false);

@@ -74,8 +74,6 @@ private:
     int trace_ = -1, act_queue_ = -1, act_busy_ = -1, act_bytes_[kStreams] = {-1, -1, -1};
     sc_time slot_, latency_;
     tlm_utils::peq_with_cb_and_phase<AtMemoryBus> req_peq_, resp_peq_;
-    std::unordered_map<tlm::tlm_generic_payload*, int> id_of_;
-    std::unordered_map<tlm::tlm_generic_payload*, sc_time> arrival_;  // BEGIN_REQ time (now + delay)
     sc_core::sc_event grant_ev_;
     std::deque<Req> waiting_;  // in PEQ (time) order
     tlm::tlm_generic_payload* in_slot_ = nullptr;
