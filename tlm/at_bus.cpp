@@ -13,7 +13,8 @@ namespace {
 // The bus's own note on a request: which initiator sent it, and when it arrived.
 struct AtBusTag : tlm::tlm_extension<AtBusTag> {
     int id = 0;
-    sc_time arrival;
+    sc_time arrival;  // BEGIN_REQ (arbitration order)
+    sc_time since;    // queued at its initiator (waits and latency)
     tlm::tlm_extension_base* clone() const override { return new AtBusTag(*this); }
     void copy_from(const tlm::tlm_extension_base& e) override { *this = static_cast<const AtBusTag&>(e); }
 };
@@ -68,6 +69,8 @@ tlm::tlm_sync_enum AtMemoryBus::nb_transport_fw(int id, tlm::tlm_generic_payload
         AtBusTag& t = tag(gp);
         t.id = id;
         t.arrival = sc_time_stamp() + d;
+        const AtQueuedSince* q = gp.get_extension<AtQueuedSince>();
+        t.since = q && q->t < t.arrival ? q->t : t.arrival;
         req_peq_.notify(gp, ph, d);
         return tlm::TLM_ACCEPTED;
     }
@@ -115,14 +118,14 @@ void AtMemoryBus::grant() {
     tlm::tlm_generic_payload& gp = *r.gp;
     const uint64_t a = gp.get_address(), len = gp.get_data_length();
     const sc_time now = sc_time_stamp();
-    wait_ += now - tag(*r.gp).arrival;
+    wait_ += now - tag(*r.gp).since;
     if (timing_only_) {
         const Stream s = map_.stream_of(a);
         timing_.transfer(s, now, uint32_t(len));
         gp.set_response_status(tlm::TLM_OK_RESPONSE);
         if (act_queue_ >= 0) {
             Activity& act = *Activity::active();
-            act.interval(act_queue_, tag(*r.gp).arrival, now);  // waiting for the grant
+            act.interval(act_queue_, tag(*r.gp).since, now);  // waiting for the grant
             act.interval(act_busy_, now, now + slot_);
             act.add(act_bytes_[int(s)], now + slot_, int32_t(len));
         }
@@ -157,7 +160,7 @@ void AtMemoryBus::slot_end() {
         lat = gp->is_read() && done_ps > now_ps ? sc_time(double(done_ps - now_ps), SC_PS) : SC_ZERO_TIME;
     }
     if (timing_only_)
-        timing_.latency(map_.stream_of(gp->get_address()), gp->is_write(), (now + lat - tag(*gp).arrival).to_seconds() * 1e9);
+        timing_.latency(map_.stream_of(gp->get_address()), gp->is_write(), (now + lat - tag(*gp).since).to_seconds() * 1e9);
     resp_peq_.notify(*gp, tlm::BEGIN_RESP, lat);
     grant_ev_.notify(SC_ZERO_TIME);
 }

@@ -36,6 +36,16 @@
 
 namespace stochz {
 
+// Set by an initiator that queues requests for the bus itself (AtCache): when
+// the request entered that queue. The bus's waits and latency histograms
+// count from then, as the LT bus counts from a miss's arrival, so the two
+// modes' memory.latency.* and memory.bus_wait_ns compare.
+struct AtQueuedSince : tlm::tlm_extension<AtQueuedSince> {
+    sc_core::sc_time t;
+    tlm::tlm_extension_base* clone() const override { return new AtQueuedSince(*this); }
+    void copy_from(const tlm::tlm_extension_base& e) override { t = static_cast<const AtQueuedSince&>(e).t; }
+};
+
 class AtMemoryBus : public sc_core::sc_module {
 public:
     tlm_utils::multi_passthrough_target_socket<AtMemoryBus> clients;

@@ -2,6 +2,7 @@
 
 #include <memory>
 
+#include "tlm/at_bus.h"
 #include "tlm/trace.h"
 
 namespace stochz {
@@ -167,6 +168,12 @@ tlm::tlm_generic_payload* AtCache::bus_payload(uint32_t op, const AtBusTxn& t) {
     gp->set_byte_enable_ptr(nullptr);
     gp->set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
     tag_of(*gp) = op;
+    AtQueuedSince* q = gp->get_extension<AtQueuedSince>();
+    if (!q) {
+        q = new AtQueuedSince;
+        gp->set_extension(q);
+    }
+    q->t = sc_time_stamp();
     return gp;
 }
 
