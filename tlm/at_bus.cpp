@@ -84,8 +84,18 @@ tlm::tlm_sync_enum AtMemoryBus::nb_transport_fw(int id, tlm::tlm_generic_payload
 
 void AtMemoryBus::req_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase& ph) {
     if (ph == tlm::BEGIN_REQ) {
-        waiting_.push_back({&gp, tag(gp).id, seq_++});
+        const Req r{&gp, tag(gp).id, seq_++};
+        if (queue_depth_ && waiting_.size() >= queue_depth_) {
+            held_.push_back(r);  // the shared queue is full: END_REQ when it has room
+            return;
+        }
+        waiting_.push_back(r);
         if (waiting_.size() > max_waiting_) max_waiting_ = waiting_.size();
+        if (queue_depth_) {
+            tlm::tlm_phase p = tlm::END_REQ;
+            sc_time d = SC_ZERO_TIME;
+            clients[r.id]->nb_transport_bw(gp, p, d);  // taken into the shared queue
+        }
         // Arbitrate a delta later, once every request of this instant has arrived.
         grant_ev_.notify(SC_ZERO_TIME);
         return;
@@ -99,9 +109,10 @@ void AtMemoryBus::req_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase& ph)
 void AtMemoryBus::grant() {
     if (in_slot_ || waiting_.empty()) return;
     // Earliest arrival; ties round-robin after the last initiator granted.
+    // (A shared queue is a FIFO: its entries arrived in time order.)
     const int n = int(clients.size());
     size_t best = 0;
-    for (size_t i = 1; i < waiting_.size(); ++i) {
+    for (size_t i = 1; !queue_depth_ && i < waiting_.size(); ++i) {
         const sc_time& ai = tag(*waiting_[i].gp).arrival;
         const sc_time& ab = tag(*waiting_[best].gp).arrival;
         if (ai < ab) { best = i; continue; }
@@ -111,6 +122,14 @@ void AtMemoryBus::grant() {
     }
     Req r = waiting_[best];
     waiting_.erase(waiting_.begin() + long(best));
+    if (queue_depth_ && !held_.empty()) {  // room in the shared queue: the next held request enters
+        const Req h = held_.front();
+        held_.pop_front();
+        waiting_.push_back(h);
+        tlm::tlm_phase p = tlm::END_REQ;
+        sc_time d = SC_ZERO_TIME;
+        clients[h.id]->nb_transport_bw(*h.gp, p, d);
+    }
     in_slot_ = r.gp;
     last_id_ = r.id;
     ++granted_;
@@ -140,9 +159,11 @@ void AtMemoryBus::grant() {
         else std::memcpy(&store_[a], gp.get_data_ptr(), len);
         gp.set_response_status(tlm::TLM_OK_RESPONSE);
     }
-    tlm::tlm_phase ph = tlm::END_REQ;
-    sc_time d = SC_ZERO_TIME;
-    clients[r.id]->nb_transport_bw(gp, ph, d);
+    if (!queue_depth_) {  // per-initiator queues: END_REQ at the grant
+        tlm::tlm_phase ph = tlm::END_REQ;
+        sc_time d = SC_ZERO_TIME;
+        clients[r.id]->nb_transport_bw(gp, ph, d);
+    }
     slot_end_ev_.notify(slot_);
 }
 

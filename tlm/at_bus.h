@@ -58,7 +58,11 @@ public:
     // memory.bus_busy_ns, memory.bus_wait_ns, memory.latency.*, memory.series.*
     void report(nlohmann::json& stats) const;
     sc_time last_slot_end() const { return last_end_; }
-    bool idle() const { return !in_slot_ && waiting_.empty(); }
+    // memory.bus_queue_depth: 0 = per-initiator queues (END_REQ at the grant,
+    // arbitration between the initiators' heads); N = one shared FIFO of N
+    // requests (END_REQ when a request enters it, served in arrival order).
+    void set_shared_queue(uint32_t depth) { queue_depth_ = depth; }
+    bool idle() const { return !in_slot_ && waiting_.empty() && held_.empty(); }
 
     uint8_t* data() { return store_.data(); }
     uint64_t granted() const { return granted_; }
@@ -86,6 +90,8 @@ private:
     tlm_utils::peq_with_cb_and_phase<AtMemoryBus> req_peq_, resp_peq_;
     sc_core::sc_event grant_ev_;
     std::deque<Req> waiting_;  // in PEQ (time) order
+    uint32_t queue_depth_ = 0;
+    std::deque<Req> held_;     // shared queue full: waiting to enter it (END_REQ held back)
     tlm::tlm_generic_payload* in_slot_ = nullptr;
     sc_core::sc_event slot_end_ev_;
     int last_id_ = -1;

@@ -42,7 +42,8 @@ json default_config_json() {
           {"transaction_bytes", c.memory.transaction_bytes},
           {"model", c.memory.model},
           {"channels", c.memory.channels},
-          {"page_policy", c.memory.page_policy}}},
+          {"page_policy", c.memory.page_policy},
+          {"bus_queue_depth", c.memory.bus_queue_depth}}},
         {"timing", {{"mode", c.timing.mode}, {"quantum_ns", c.timing.quantum_ns},
                     {"clock_mhz", c.timing.clock_mhz}, {"allow_large_quantum", c.timing.allow_large_quantum},
                     {"watchdog_ms", c.timing.watchdog_ms}, {"watchdog_sim_ns", c.timing.watchdog_sim_ns},
@@ -286,6 +287,7 @@ Config parse_config(const json& cfg, const std::string& file) {
                          {"fixed", "ddr4_2400", "lpddr4_3200", "gddr6_16g", "hbm2", "hbm2_14_14_14"});
     c.memory.channels = uint32_t(r.u("memory.channels", 1, 64));
     c.memory.page_policy = r.s("memory.page_policy", {"open", "closed"}, {"open", "closed"});
+    c.memory.bus_queue_depth = uint32_t(r.u("memory.bus_queue_depth", 0, 4096));
     c.timing.mode = r.s("timing.mode", {"functional", "lt", "at"}, {"functional", "lt", "at"});
     c.timing.quantum_ns = r.f("timing.quantum_ns", 0.0, 1e9, true);
     c.timing.clock_mhz = r.f("timing.clock_mhz", 0.0, 1e5, true);

@@ -65,6 +65,10 @@ struct Config {
         std::string model = "fixed";  // fixed (latency_ns) | ddr4_2400 | lpddr4_3200 | gddr6_16g | hbm2 | hbm2_14_14_14
         uint32_t channels = 1;         // DRAM channels (address-interleaved)
         std::string page_policy = "open";  // open | closed
+        // AT bus: 0 = each client queues its own requests and the bus
+        // arbitrates between them (END_REQ at the grant); N = one shared FIFO
+        // of N requests at the bus (END_REQ on entry), as LT's calendar is.
+        uint32_t bus_queue_depth = 0;
     } memory;
     struct Timing {
         std::string mode = "lt";  // functional | lt | at (docs/TIMING.md)

@@ -228,6 +228,7 @@ struct Top : sc_module {
         const sc_time slot = cycles((cfg.memory.transaction_bytes + cfg.memory.bytes_per_cycle - 1) / cfg.memory.bytes_per_cycle,
                                     cfg.memory.clock_mhz);
         at_bus = std::make_unique<AtMemoryBus>("at_bus", map, slot, sc_time(cfg.memory.latency_ns, SC_NS), memory.dram());
+        at_bus->set_shared_queue(cfg.memory.bus_queue_depth);
         CacheBlock* fn[kAtCaches] = {&depth_cache, &tile_table_cache, &hiz_cache};
         const uint32_t hit[kAtCaches] = {depth_cache_config(cfg, g).hit_cycles, cfg.cache.tile_table.hit_cycles,
                                          HizUnit::cache_config(cfg).hit_cycles};

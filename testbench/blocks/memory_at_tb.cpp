@@ -16,6 +16,7 @@
 //   LT -> AT bridge: b_transport at an annotated time completes at time + slot + latency
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <deque>
 #include <map>
 #include <memory>
@@ -162,6 +163,40 @@ TEST(AtMemoryBus, SameInstantRequestsWaitAndAlternate) {
     // Data came from the addresses asked for.
     for (int i = 0; i < 3; ++i) EXPECT_EQ(b->drivers[1]->items[size_t(i)].gp.get_address(), 0x2000u + 64u * i);
     EXPECT_GE(b->bus.max_waiting(), 1u);
+}
+
+// memory.bus_queue_depth=2: one shared FIFO of two requests at the bus. END_REQ
+// comes when a request enters the FIFO, not at its grant, so an initiator may
+// have a request queued while its previous one waits: d0's and d1's first
+// requests enter at 0 and d0's is granted at 0 (FIFO order: it arrived first,
+// a delta ahead); d0's second then enters at 0 too, before its grant at 2
+// slots. Grants are back to back (6 requests: k * slot), and a request's
+// END_REQ never comes more than two grants before its own (the FIFO's depth).
+TEST(AtMemoryBus, SharedQueueTakesRequestsAtEntry) {
+    auto* b = new AtBench("b", 2);
+    b->bus.set_shared_queue(2);
+    for (int i = 0; i < 3; ++i) {
+        b->drivers[0]->add(tlm::TLM_READ_COMMAND, 0x1000u + 64u * i, SC_ZERO_TIME);
+        b->drivers[1]->add(tlm::TLM_READ_COMMAND, 0x2000u + 64u * i, SC_ZERO_TIME);
+    }
+    sc_start();
+    std::vector<sc_time> grants;
+    bool early_end_req = false;
+    for (auto& d : b->drivers)
+        for (auto& it : d->items) {
+            const sc_time grant = it.begin_resp - kSlot - kLat;
+            grants.push_back(grant);
+            EXPECT_LE(it.end_req, grant);
+            EXPECT_LE(grant - it.end_req, 2.0 * kSlot) << "at most two requests ahead in the FIFO";
+            early_end_req = early_end_req || it.end_req < grant;
+        }
+    EXPECT_TRUE(early_end_req) << "END_REQ at entry, before the grant";
+    std::sort(grants.begin(), grants.end());
+    for (size_t k = 0; k < grants.size(); ++k) EXPECT_EQ(grants[k], double(k) * kSlot) << k;
+    EXPECT_LE(b->bus.max_waiting(), 2u);
+    // Each initiator's own requests leave in its order.
+    for (auto& d : b->drivers)
+        for (size_t i = 1; i < d->items.size(); ++i) EXPECT_GT(d->items[i].begin_resp, d->items[i - 1].begin_resp);
 }
 
 TEST(AtMemoryBus, TimeOrderBeatsCallOrder) {

@@ -64,6 +64,7 @@ TEST(TimingModes, ApproximatelyTimedGivesTheFunctionalBuffersAndBytes) {
         {"default.json", "--preset paper4_packed_zmask "},
         {"chess_motion.json", "--set scene.width=240 --set scene.height=135 --set hiz.algorithm=tzslice "},
         {"default.json", "--set cache.depth.line_bytes=256 --set memory.transaction_bytes=32 --set memory.model=gddr6_16g "},
+        {"default.json", "--set memory.bus_queue_depth=64 --set memory.model=lpddr4_3200 "},
     };
     for (const Case& c : cases) {
         CliRun f = run_scene(c.scene, std::string(c.sets) + "--set timing.mode=functional");
