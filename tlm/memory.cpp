@@ -63,6 +63,7 @@ void Memory::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
     else ++writes_;
     if (dram_) {
         if (!timed_) return;
+        if (gp.is_write() && defer_writes_) return;  // timed when the bus places its slot (write_timing)
         const sc_time now = sc_time_stamp();
         const uint64_t arrival_ps = uint64_t((now + delay).to_seconds() * 1e12 + 0.5);
         const uint64_t done_ps = dram_->access(gp.get_address(), gp.is_write(), arrival_ps);
@@ -72,6 +73,11 @@ void Memory::b_transport(tlm::tlm_generic_payload& gp, sc_time& delay) {
         return;
     }
     if (gp.is_read()) delay += latency_;  // writes are posted: the bus slot already carried the data
+}
+
+void Memory::write_timing(uint64_t addr, const sc_time& at) {
+    if (!dram_ || !timed_) return;
+    dram_->access(addr, true, uint64_t(at.to_seconds() * 1e12 + 0.5));
 }
 
 unsigned int Memory::transport_dbg(tlm::tlm_generic_payload& gp) {
@@ -110,29 +116,66 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
     if (AtRecorder* rec = AtRecorder::active()) rec->bus(gp.get_address(), gp.is_write());  // timing.mode=at
     ++transactions_;
     const sc_time arrival = sc_time_stamp() + delay;
-    if (timed_) {
-        sc_time now = sc_time_stamp();
-        sc_time start = calendar_.book(now + delay, slot_, now);
-        if (check_order_) order_log_.emplace_back((now + delay).value(), start.value());
-        delay = start + slot_ - now;
-        timing_.transfer(s, start, transaction_bytes_);
-        if (act_queue_ >= 0) {
-            Activity& a = *Activity::active();
-            a.interval(act_queue_, arrival, start);  // waiting for a bus slot
-            a.interval(act_busy_, start, start + slot_);
-            a.add(act_bytes_[int(s)], start + slot_, int32_t(transaction_bytes_));
-        }
-        if (trace_ >= 0) {
-            static const char* names[kStreams][2] = {{"depth R", "depth W"}, {"hiz R", "hiz W"}, {"tile table R", "tile table W"}};
-            TraceRecorder::active()->complete(trace_, names[int(s)][gp.is_write() ? 1 : 0], start, start + slot_, gp.get_address());
-        }
-    }
-    to_memory->b_transport(gp, delay);
     if (!timed_) {
+        to_memory->b_transport(gp, delay);
         delay = SC_ZERO_TIME;
         return;
     }
-    timing_.latency(s, gp.is_write(), (sc_time_stamp() + delay - arrival).to_seconds() * 1e9);
+    const sc_time now = sc_time_stamp();
+    place_writes(now.value(), now);  // no read can arrive before now
+    if (gp.is_write()) {
+        // Posted: the data lands now; the slot is placed in arrival order later.
+        pending_.push_back({arrival.value(), pending_seq_++, gp.get_address()});
+        std::push_heap(pending_.begin(), pending_.end(), std::greater<PendingWrite>());
+        sc_time d = arrival + slot_ - now;
+        to_memory->b_transport(gp, d);
+        delay = arrival + slot_ - now;
+        return;
+    }
+    place_writes(arrival.value(), now);  // writes that arrived first go first
+    const sc_time start = place(gp.get_address(), false, arrival, now);
+    delay = start + slot_ - now;
+    to_memory->b_transport(gp, delay);
+    timing_.latency(s, false, (sc_time_stamp() + delay - arrival).to_seconds() * 1e9);
+}
+
+void MemoryBus::place_writes(uint64_t upto, const sc_time& now) {
+    while (!pending_.empty() && pending_.front().arrival <= upto) {
+        std::pop_heap(pending_.begin(), pending_.end(), std::greater<PendingWrite>());
+        const PendingWrite w = pending_.back();
+        pending_.pop_back();
+        const sc_time a = sc_time::from_value(w.arrival);
+        // The calendar forgets intervals that end before the horizon: never
+        // past now (a later read may arrive at now) nor past this write's
+        // arrival (every interval it could overlap is still there).
+        const sc_time start = place(w.addr, true, a, a < now ? a : now);
+        timing_.latency(map_.stream_of(w.addr), true, (start + slot_ - a).to_seconds() * 1e9);
+        if (write_timing_) write_timing_(w.addr, start + slot_);
+    }
+}
+
+sc_time MemoryBus::finish() {
+    place_writes(UINT64_MAX, sc_time_stamp());
+    return last_end_;
+}
+
+sc_time MemoryBus::place(uint64_t addr, bool write, const sc_time& arrival, const sc_time& horizon) {
+    const Stream s = map_.stream_of(addr);
+    const sc_time start = calendar_.book(arrival, slot_, horizon);
+    last_end_ = max_t(last_end_, start + slot_);
+    if (check_order_) order_log_.emplace_back(arrival.value(), start.value());
+    timing_.transfer(s, start, transaction_bytes_);
+    if (act_queue_ >= 0) {
+        Activity& a = *Activity::active();
+        a.interval(act_queue_, arrival, start);  // waiting for a bus slot
+        a.interval(act_busy_, start, start + slot_);
+        a.add(act_bytes_[int(s)], start + slot_, int32_t(transaction_bytes_));
+    }
+    if (trace_ >= 0) {
+        static const char* names[kStreams][2] = {{"depth R", "depth W"}, {"hiz R", "hiz W"}, {"tile table R", "tile table W"}};
+        TraceRecorder::active()->complete(trace_, names[int(s)][write ? 1 : 0], start, start + slot_, addr);
+    }
+    return start;
 }
 
 void BusTimingStats::transfer(Stream s, const sc_time& start, uint32_t bytes) {

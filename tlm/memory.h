@@ -11,6 +11,7 @@
 // occupies its bank and the channel's data bus.
 #pragma once
 #include <array>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -51,6 +52,10 @@ public:
     Memory(sc_core::sc_module_name name, uint64_t bytes, const DramConfig& dram, bool timed);
     const DramModel* dram() const { return dram_.get(); }
     DramModel* dram() { return dram_.get(); }  // timing.mode=at: the AT bus drives it
+    // LT: a posted write's data lands at once (a later read must see it), its
+    // DRAM bank and data-bus time when the bus places its slot (write_timing).
+    void set_deferred_write_timing(bool on) { defer_writes_ = on; }
+    void write_timing(uint64_t addr, const sc_time& at);
     void report(nlohmann::json& stats) const;
     uint8_t* data() { return store_.data(); }
     const uint8_t* data() const { return store_.data(); }
@@ -66,6 +71,7 @@ private:
     sc_time latency_;
     std::unique_ptr<DramModel> dram_;
     bool timed_ = true;
+    bool defer_writes_ = false;
     uint64_t reads_ = 0, writes_ = 0;
 };
 
@@ -82,6 +88,11 @@ public:
     // Log every transaction's arrival and slot for memory.bus_order.* (timing.bus_order_check).
     void check_order(bool on) { check_order_ = on && timed_; }
 
+    // The memory's timing of a posted write once its slot is placed (DRAM: Memory::write_timing).
+    void set_write_timing(std::function<void(uint64_t addr, const sc_time& at)> f) { write_timing_ = std::move(f); }
+    // Places every posted write still waiting; returns the end of the bus's last slot.
+    sc_time finish();
+
     uint64_t bytes(Stream s, bool write) const { return bytes_[int(s)][write ? 1 : 0]; }
     uint64_t total_bytes() const;
     uint64_t transactions() const { return transactions_; }
@@ -92,6 +103,23 @@ public:
 private:
     void b_transport(int id, tlm::tlm_generic_payload& gp, sc_time& delay);
     unsigned int transport_dbg(int id, tlm::tlm_generic_payload& gp);
+    // Books one transaction's slot at `arrival` and records it; returns the slot's start.
+    sc_time place(uint64_t addr, bool write, const sc_time& arrival, const sc_time& horizon);
+    // Posted writes wait (by arrival) until no read can come before them:
+    // they are placed before any read that arrives at or after them, and once
+    // the kernel's time has passed them. So under temporal decoupling a
+    // write-back booked early in call order (a tile processed ahead) cannot
+    // hold up a read that arrives before it, as it would in a calendar booked
+    // in call order; they are served in arrival order, as on the AT bus.
+    struct PendingWrite {
+        uint64_t arrival, seq, addr;
+        bool operator>(const PendingWrite& o) const { return arrival != o.arrival ? arrival > o.arrival : seq > o.seq; }
+    };
+    std::vector<PendingWrite> pending_;  // min-heap
+    uint64_t pending_seq_ = 0;
+    void place_writes(uint64_t upto, const sc_time& now);
+    std::function<void(uint64_t, const sc_time&)> write_timing_;
+    sc_time last_end_;
     MemoryMap map_;
     uint32_t transaction_bytes_;
     sc_time slot_;

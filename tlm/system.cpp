@@ -184,6 +184,10 @@ struct Top : sc_module {
         hiz_cache.to_memory.bind(bus.clients);
         tile_table_cache.to_memory.bind(bus.clients);
         bus.to_memory.bind(memory.target);
+        if (cfg.lt() && memory.dram()) {  // posted writes reach the DRAM model when the bus places them
+            memory.set_deferred_write_timing(true);
+            bus.set_write_timing([this](uint64_t addr, const sc_time& at) { memory.write_timing(addr, at); });
+        }
         fast_clear(cfg);
         hiz.set_cache_residency([this](uint64_t a) { CacheModel::Slot sl; return hiz_cache.model().find(a, sl); });
         // ORACLE's view of the depth buffer and tile table as they are now (debug access).
@@ -203,6 +207,7 @@ struct Top : sc_module {
             sc_time end = depth_cache.flush(t);
             end = max_t(end, hiz_cache.flush(t));
             end = max_t(end, tile_table_cache.flush(t));
+            end = max_t(end, bus.finish());  // the posted writes still waiting for their slots
             drain_tile_log();
             watchdog.frame_done();
             return end;

@@ -3,7 +3,10 @@
 //   per-stream byte counts by address region (MemoryMap) and transaction count
 //   malformed transactions (length, alignment) are rejected and not counted
 //   bandwidth: N back-to-back 64 B transactions take N * ceil(64 / bytes_per_cycle)
-//     cycles of bus; completion of the i-th = arrival + (i+1) * slot (+ latency for reads)
+//     cycles of bus; completion of the i-th read = arrival + (i+1) * slot + latency
+//   posted writes return at arrival + slot and take their slots in arrival
+//     order: before a read that arrives at or after them, never ahead of a
+//     read that arrived first; finish() places the rest
 //   order-independent booking: a request with an EARLIER time than one already
 //     booked takes the free gap before it, and only a gap that is long enough
 //   smaller transactions (16 / 32 B): slot = ceil(transaction / bytes_per_cycle),
@@ -142,10 +145,12 @@ TEST(MemoryBusTb, BackToBackTransactionsOccupyCeilSlots) {
         EXPECT_EQ(reads[size_t(i)].status, tlm::TLM_OK_RESPONSE);
         EXPECT_EQ(reads[size_t(i)].done, arrival + slot * double(i + 1) + latency)
             << "read " << i << " done " << str(reads[size_t(i)].done);
-        // Writes queue behind the reads and are posted (no memory latency).
-        EXPECT_EQ(writes[size_t(i)].done, arrival + slot * double(N + i + 1))
+        // Writes are posted: accepted at arrival + one slot, no memory latency.
+        EXPECT_EQ(writes[size_t(i)].done, arrival + slot)
             << "write " << i << " done " << str(writes[size_t(i)].done);
     }
+    // Their slots follow the reads' (same arrival, the reads were booked first).
+    EXPECT_EQ(b->bus.finish(), arrival + slot * double(2 * N));
     EXPECT_EQ(reads.back().done, arrival + slot * double(N) + latency);
     EXPECT_EQ(b->bus.busy_time(), slot * double(2 * N));
     // Waiting: transaction k waited k slots.
@@ -188,9 +193,10 @@ TEST(MemoryBusTb, OutOfOrderArrivalsBookEarlierFreeGaps) {
         got.push_back(s.a.read(0, line, 64, t0 + ns(100)));   // books [100,102)
         got.push_back(s.c.read(64, line, 64, t0 + ns(10)));   // earlier: free at 10 -> [10,12)
         got.push_back(s.c.read(128, line, 64, t0 + ns(99)));  // [99,101) overlaps -> [102,104)
-        got.push_back(s.a.write(192, line, 64, t0 + ns(95)));  // [95,97) free
-        got.push_back(s.c.write(256, line, 64, t0 + ns(96)));  // overlaps -> [97,99), exactly fits
-        got.push_back(s.a.read(320, line, 64, t0 + ns(97)));   // 97..99 taken, 99..101 too short -> [104,106)
+        got.push_back(s.a.write(192, line, 64, t0 + ns(95)));  // posted; placed by the next read: [95,97) free
+        got.push_back(s.c.write(256, line, 64, t0 + ns(96)));  // posted; then [97,99), exactly fits
+        got.push_back(s.a.read(320, line, 64, t0 + ns(97)));   // places both writes first (they arrived
+                                                               // first); 99..101 too short -> [104,106)
         // Past bookings are forgotten once time moves on; a request now starts now.
         wait(500, SC_NS);
         got.push_back(s.c.read(384, line, 64, sc_time_stamp()));
@@ -198,7 +204,8 @@ TEST(MemoryBusTb, OutOfOrderArrivalsBookEarlierFreeGaps) {
     sc_start();
     ASSERT_TRUE(b->finished);
     ASSERT_EQ(got.size(), 7u);
-    const sc_time expect[7] = {ns(102) + L, ns(12) + L, ns(104) + L, ns(97), ns(99), ns(106) + L,
+    // Writes return arrival + slot (posted): 97 and 98.
+    const sc_time expect[7] = {ns(102) + L, ns(12) + L, ns(104) + L, ns(97), ns(98), ns(106) + L,
                                ns(502) + L};
     for (size_t i = 0; i < 7; ++i) {
         EXPECT_EQ(got[i].status, tlm::TLM_OK_RESPONSE);
@@ -208,6 +215,30 @@ TEST(MemoryBusTb, OutOfOrderArrivalsBookEarlierFreeGaps) {
     EXPECT_EQ(b->bus.wait_time(), ns(11));
     EXPECT_EQ(b->bus.busy_time(), ns(14));
     EXPECT_EQ(b->bus.transactions(), 7u);
+}
+
+// The case posted writes are placed late for: under temporal decoupling a
+// block runs ahead and books write-backs arriving at 100, 102, 104, 106 ns
+// (2 ns slots) before another block's read for 101 ns is booked. In a
+// calendar booked in call order the read would wait for all four ([100,108),
+// read [108,110), done 120); served in arrival order it waits only for the
+// write that arrived before it ([100,102)): read [102,104), done 114, and the
+// later writes follow: [104,106), [106,108), [108,110).
+TEST(MemoryBusTb, PostedWritesDoNotHoldUpAnEarlierRead) {
+    const sc_time L = ns(10);
+    Access r;
+    std::vector<Access> w;
+    auto b = std::make_unique<BusBench>("bus_bench", 32, 1000.0, true, L, [&](BusBench& s) {
+        uint8_t line[64] = {};
+        for (int i = 0; i < 4; ++i) w.push_back(s.c.write(4096 + uint64_t(i) * 64, line, 64, ns(100 + 2 * i)));
+        r = s.a.read(0, line, 64, ns(101));
+    });
+    sc_start();
+    ASSERT_TRUE(b->finished);
+    EXPECT_EQ(r.done, ns(104) + L);
+    for (int i = 0; i < 4; ++i) EXPECT_EQ(w[size_t(i)].done, ns(102 + 2 * i)) << i;
+    EXPECT_EQ(b->bus.finish(), ns(110)) << "writes 102, 104 and 106 go after the read";
+    EXPECT_EQ(b->bus.busy_time(), ns(10));
 }
 
 TEST(MemoryBusTb, SmallTransactionsTakeCeilOfTheirOwnSize) {
@@ -231,11 +262,12 @@ TEST(MemoryBusTb, SmallTransactionsTakeCeilOfTheirOwnSize) {
     ASSERT_EQ(int(std::ceil(32.0 / 24)), 2);
     for (int i = 0; i < 4; ++i) {
         EXPECT_EQ(r32[size_t(i)].done, ns(5) + ns(2) * double(i + 1) + latency) << i;
-        EXPECT_EQ(r16[size_t(i)].done, ns(5) + ns(1) * double(i + 1)) << i;
+        EXPECT_EQ(r16[size_t(i)].done, ns(5) + ns(1)) << i << ": posted, accepted after one slot";
     }
     for (auto st : bad) EXPECT_EQ(st, tlm::TLM_BURST_ERROR_RESPONSE);
     EXPECT_EQ(b32->bus.transactions(), 4u);
     EXPECT_EQ(b32->bus.bytes(Stream::Depth, false), 4u * 32);
     EXPECT_EQ(b16->bus.bytes(Stream::Hiz, true), 4u * 16);
+    EXPECT_EQ(b16->bus.finish(), ns(5) + ns(4)) << "the four write slots back to back";
     EXPECT_EQ(b32->bus.busy_time(), ns(8));
 }

@@ -100,7 +100,7 @@ TEST(TimingModes, ApproximatelyTimedAgreesWithLtWithoutOverlapAndRespondsToMemor
     CliRun lt = run_scene("default.json", "");
     CliRun at = run_scene("default.json", "--set timing.mode=at");
     ASSERT_EQ(at.rc, 0) << at.err;
-    EXPECT_NEAR(sim_ns(lt) / sim_ns(at), 1.0, 0.06) << "LT's overlap error stays bounded";
+    EXPECT_NEAR(sim_ns(lt) / sim_ns(at), 1.0, 0.02) << "issue 6's target: LT within 2% of AT (0.3% measured)";
     EXPECT_LT(sim_ns(at), sim_ns(at1)) << "tiles in flight overlap their fetches";
     CliRun slow = run_scene("default.json", "--set timing.mode=at --set memory.latency_ns=400");
     CliRun narrow = run_scene("default.json", "--set timing.mode=at --set memory.bytes_per_cycle=2");
