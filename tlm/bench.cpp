@@ -92,6 +92,13 @@ std::vector<double> bandwidth_curve(const json& st) {
     return b;
 }
 
+// Sums `k` consecutive bins (a coarser bandwidth curve).
+std::vector<double> rebin(const std::vector<double>& c, size_t k) {
+    std::vector<double> out((c.size() + k - 1) / k, 0.0);
+    for (size_t i = 0; i < c.size(); ++i) out[i / k] += c[i];
+    return out;
+}
+
 double cull_rate(const json& st) {
     double tested = st["hiz"]["tiles_tested"].get<double>();
     return tested > 0 ? st["hiz"]["tiles_culled"].get<double>() / tested : 0.0;
@@ -222,6 +229,7 @@ int cmd_bench(const BenchArgs& a) {
     const json& rs = runs[ref].stats;
     const double ref_ns = rs["frame"]["simulated_ns"].get<double>();
     const std::vector<double> ref_bw = bandwidth_curve(rs);
+    const size_t coarse = std::max<size_t>(1, ref_bw.size() / 100);  // bins of ~1% of the frame
     const double ref_cull = cull_rate(rs);
     bool consistent = true;
     json rows = json::array();
@@ -243,6 +251,9 @@ int cmd_bench(const BenchArgs& a) {
         const bool timed = r.mode != "functional";
         row["frame_time_error_pct"] = timed && ref_ns > 0 ? 100.0 * (s["frame"]["simulated_ns"].get<double>() - ref_ns) / ref_ns : 0.0;
         row["bandwidth_rms_error_pct"] = timed ? rms_error_pct(bandwidth_curve(s), ref_bw) : 0.0;
+        // The same at 1% of the reference frame a bin: the shape of the curve
+        // without the bin-to-bin jitter of 1 us bins.
+        row["bandwidth_rms_error_pct_1pct_bins"] = timed ? rms_error_pct(rebin(bandwidth_curve(s), coarse), rebin(ref_bw, coarse)) : 0.0;
         row["cull_rate_error_pp"] = 100.0 * (cull_rate(s) - ref_cull);
         if (s["depth_buffer"]["hash"] != rs["depth_buffer"]["hash"]) consistent = false;
         rows.push_back(row);
@@ -268,15 +279,16 @@ int cmd_bench(const BenchArgs& a) {
     }
     std::printf("scene %s, hiz.algorithm=%s, reference %s\n", rs["scene"]["name"].get<std::string>().c_str(),
                 rs["config"]["hiz"]["algorithm"].get<std::string>().c_str(), runs[ref].name.c_str());
-    std::printf("%-12s %10s %9s %13s %10s %11s %10s %9s\n", "run", "quantum_ns", "wall_s", "simulated_ms",
-                "frame_err%", "bw_rms_err%", "cull_rate", "cull_err");
+    std::printf("%-12s %10s %9s %13s %10s %11s %13s %10s %9s\n", "run", "quantum_ns", "wall_s", "simulated_ms",
+                "frame_err%", "bw_rms_err%", "bw_rms_1%bin", "cull_rate", "cull_err");
     for (const auto& row : rows) {
         const bool lt = row["mode"] == "lt";
-        std::printf("%-12s %10s %9.3f %13.4f %10s %11s %10.4f %9s\n", row["name"].get<std::string>().c_str(),
+        std::printf("%-12s %10s %9.3f %13.4f %10s %11s %13s %10.4f %9s\n", row["name"].get<std::string>().c_str(),
                     lt ? fmt(row["quantum_ns"].get<double>(), 0).c_str() : "-", row["wall_s"].get<double>(),
                     row["simulated_ns"].get<double>() / 1e6,
                     row["mode"] == "functional" ? "-" : fmt(row["frame_time_error_pct"].get<double>(), 3).c_str(),
                     row["mode"] == "functional" ? "-" : fmt(row["bandwidth_rms_error_pct"].get<double>(), 3).c_str(),
+                    row["mode"] == "functional" ? "-" : fmt(row["bandwidth_rms_error_pct_1pct_bins"].get<double>(), 3).c_str(),
                     row["cull_rate"].get<double>(), fmt(row["cull_rate_error_pp"].get<double>(), 3).c_str());
     }
     std::printf("depth buffer hash %s in every run; bench.json and bench.svg in %s/\n",
