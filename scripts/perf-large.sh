@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # Wall time and samples tested per second of the large static frame
-# (262k triangles, 1920x1080, 4 spp) on one core, LT and functional modes,
+# (262k triangles, 1920x1080, 4 spp) on one core, LT, functional and AT modes,
 # three runs each; then the core benchmarks. Figures go to docs/PERFORMANCE.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=$(mktemp -d)
-for mode in lt functional; do
+for mode in lt functional at; do
   for i in 1 2 3; do
     taskset -c 0 build/stochz run --quiet --scene scenes/large_terrain.json --out "$out" --set timing.mode=$mode
     python3 - "$out/stats.json" "$mode" <<'PY'
