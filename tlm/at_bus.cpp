@@ -4,6 +4,7 @@
 
 #include "tlm/activity.h"
 #include "tlm/trace.h"
+#include "tlm/watchdog.h"
 
 namespace stochz {
 
@@ -108,6 +109,10 @@ void AtMemoryBus::req_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase& ph)
 
 void AtMemoryBus::grant() {
     if (in_slot_ || waiting_.empty()) return;
+    if (granted_ >= stall_after_) {
+        StallNote::set("bus (the AT bus grants no more requests: timing.debug_stall=bus)");
+        return;
+    }
     // Earliest arrival; ties round-robin after the last initiator granted.
     // (A shared queue is a FIFO: its entries arrived in time order.)
     const int n = int(clients.size());

@@ -62,6 +62,8 @@ public:
     // arbitration between the initiators' heads); N = one shared FIFO of N
     // requests (END_REQ when a request enters it, served in arrival order).
     void set_shared_queue(uint32_t depth) { queue_depth_ = depth; }
+    // Test hook (timing.debug_stall=bus in AT): after `after` grants the bus grants no more.
+    void debug_stall_after(uint64_t after) { stall_after_ = after; }
     bool idle() const { return !in_slot_ && waiting_.empty() && held_.empty(); }
 
     uint8_t* data() { return store_.data(); }
@@ -91,6 +93,7 @@ private:
     sc_core::sc_event grant_ev_;
     std::deque<Req> waiting_;  // in PEQ (time) order
     uint32_t queue_depth_ = 0;
+    uint64_t stall_after_ = UINT64_MAX;
     std::deque<Req> held_;     // shared queue full: waiting to enter it (END_REQ held back)
     tlm::tlm_generic_payload* in_slot_ = nullptr;
     sc_core::sc_event slot_end_ev_;

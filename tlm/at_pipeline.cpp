@@ -16,6 +16,11 @@ AtOpExtension* ext_of(tlm::tlm_generic_payload& gp) {
     return e;
 }
 uint64_t ps(const sc_time& t) { return uint64_t(t.to_seconds() * 1e12 + 0.5); }
+void* ext_of_item(tlm::tlm_generic_payload& gp) {
+    AtItemExtension* e = gp.get_extension<AtItemExtension>();
+    if (!e || !e->item) SC_REPORT_FATAL("stochz.at", "a pipeline payload without its item");
+    return e->item;
+}
 }  // namespace
 
 // ---------------------------------------------------------------- runner
@@ -179,38 +184,77 @@ tlm::tlm_sync_enum AtJobRunner::nb_transport_bw(int port, tlm::tlm_generic_paylo
 
 AtHizStage::AtHizStage(sc_module_name name, uint32_t fifo_depth, uint32_t tests_in_flight, double clock_mhz,
                        AtUnits& units)
-    : AtJobRunner(name, int(tests_in_flight), units), to_depth("to_depth"), cycle_(cycles(1, clock_mhz)),
-      fifo_depth_(fifo_depth), slots_(tests_in_flight) {
+    : AtJobRunner(name, int(tests_in_flight), units), tiles_in("tiles_in"), to_depth("to_depth"),
+      cycle_(cycles(1, clock_mhz)), fifo_depth_(fifo_depth), slots_(tests_in_flight) {
+    tiles_in.register_nb_transport_fw(this, &AtHizStage::in_fw);
     to_depth.register_nb_transport_bw(this, &AtHizStage::depth_bw);
+    SC_HAS_PROCESS(AtHizStage);
+    SC_METHOD(try_issue);
+    sensitive << issue_ev_;
+    dont_initialize();
     if (TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
 }
 
-AtJob* AtHizStage::admit(const sc_time& arrival, sc_time& accepted) {
-    accepted = arrival;
-    if (issued_.size() >= fifo_depth_) accepted = max_t(accepted, issued_.front());
-    sc_time earliest = accepted;
-    if (have_issue_) earliest = max_t(earliest, last_issue_ + cycle_);
-    if (earliest > sc_time_stamp()) wait(earliest - sc_time_stamp());
-    if (free_contexts() == 0) {
-        ++slot_waits_;
-        while (free_contexts() == 0) wait(ctx_free_ev_);
+tlm::tlm_sync_enum AtHizStage::in_fw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_time&) {
+    if (ph == tlm::END_RESP) return tlm::TLM_COMPLETED;
+    if (ph != tlm::BEGIN_REQ) SC_REPORT_FATAL(name(), "unexpected phase");
+    issue_ev_.notify(SC_ZERO_TIME);
+    if (fifo_.size() < fifo_depth_ && !in_parked_) {
+        take(gp);
+        return tlm::TLM_COMPLETED;  // taken at once: nothing more follows on this link
     }
-    last_issue_ = sc_time_stamp();
-    have_issue_ = true;
-    issued_.push_back(last_issue_);
-    if (issued_.size() > fifo_depth_) issued_.pop_front();
-    ++tiles_;
-    AtJob* j;
-    if (pool_.empty()) {
-        owned_.push_back(std::make_unique<AtJob>());
-        j = owned_.back().get();
-    } else {
-        j = pool_.back();
-        pool_.pop_back();
+    if (in_parked_) SC_REPORT_FATAL(name(), "a second tile sent before END_REQ of the first");
+    ++fifo_full_;
+    in_parked_ = &gp;  // END_REQ when a tile issues (the FIFO holds tiles not yet issued)
+    return tlm::TLM_ACCEPTED;
+}
+
+void AtHizStage::take(tlm::tlm_generic_payload& gp) {
+    const TileTxn& t = *static_cast<const TileTxn*>(ext_of_item(gp));
+    fifo_.push_back(Entry{t, *t.cov});
+}
+
+void AtHizStage::try_issue() {
+    while (!fifo_.empty()) {
+        const sc_time now = sc_time_stamp();
+        if (have_issue_ && now < last_issue_ + cycle_) {
+            issue_ev_.notify(last_issue_ + cycle_ - now);
+            return;
+        }
+        if (free_contexts() == 0) {  // woken when a test slot is free
+            if (!slot_wait_counted_) ++slot_waits_;
+            slot_wait_counted_ = true;
+            return;
+        }
+        slot_wait_counted_ = false;
+        issuing_entry_ = std::move(fifo_.front());
+        fifo_.pop_front();
+        last_issue_ = now;
+        have_issue_ = true;
+        ++tiles_;
+        if (in_parked_) {  // a slot freed: the waiting tile enters
+            tlm::tlm_generic_payload* p = in_parked_;
+            in_parked_ = nullptr;
+            take(*p);
+            tlm::tlm_phase ph = tlm::BEGIN_RESP;  // END_REQ implied: taken now
+            sc_time d = SC_ZERO_TIME;
+            tiles_in->nb_transport_bw(*p, ph, d);
+        }
+        AtJob* j;
+        if (pool_.empty()) {
+            owned_.push_back(std::make_unique<AtJob>());
+            j = owned_.back().get();
+        } else {
+            j = pool_.back();
+            pool_.pop_back();
+        }
+        j->reset();
+        j->posted_writes = true;
+        issuing_ = j;
+        issuing_entry_.tile.cov = &issuing_entry_.cov;
+        on_issue(issuing_entry_.tile);  // the functional test; ends with launch(j)
+        issuing_ = nullptr;
     }
-    j->reset();
-    j->posted_writes = true;
-    return j;
 }
 
 void AtHizStage::launch(AtJob* job) {
@@ -291,7 +335,7 @@ void AtHizStage::finish(int ctx) {
     AtJob* job = job_of(ctx);
     release(ctx);
     retire_job(job);
-    ctx_free_ev_.notify();
+    issue_ev_.notify(SC_ZERO_TIME);  // a test slot is free
     if (idle()) idle_ev_.notify();
     forward_ready();
 }
@@ -299,6 +343,7 @@ void AtHizStage::finish(int ctx) {
 void AtHizStage::report(nlohmann::json& st) const {
     st["at.hiz.tiles"] = tiles_;
     st["at.hiz.issue_waits_for_test_slot"] = slot_waits_;
+    st["at.hiz.fifo_full"] = fifo_full_;
     st["at.hiz.forward_wait_ns"] = double(forward_wait_ps_) / 1e3;
 }
 

@@ -40,6 +40,7 @@
 
 #include "tlm/at_cache.h"
 #include "tlm/at_job.h"
+#include "tlm/payloads.h"
 #include "tlm/timing.h"
 
 namespace stochz {
@@ -113,19 +114,34 @@ private:
 
 class AtDepthStage;
 
+// A pipeline payload (triangle or tile) carried by a tlm_generic_payload on
+// the AT links front end -> rasterizer -> HiZ stage; the target copies it
+// when it takes it (END_REQ).
+struct AtItemExtension : tlm::tlm_extension<AtItemExtension> {
+    void* item = nullptr;
+    tlm::tlm_extension_base* clone() const override { return new AtItemExtension(*this); }
+    void copy_from(const tlm::tlm_extension_base& e) override { item = static_cast<const AtItemExtension&>(e).item; }
+};
+
 class AtHizStage : public AtJobRunner {
 public:
+    // From the rasterizer: BEGIN_REQ carries a TileTxn (AtItemExtension).
+    // The FIFO takes a copy with its coverage: at once (TLM_COMPLETED on the
+    // return path) or, when full, once a tile issues (BEGIN_RESP on the
+    // backward path, END_REQ implied). The rasterizer waits until then.
+    tlm_utils::simple_target_socket<AtHizStage> tiles_in;
     tlm_utils::simple_initiator_socket<AtHizStage> to_depth;
 
     AtHizStage(sc_core::sc_module_name name, uint32_t fifo_depth, uint32_t tests_in_flight, double clock_mhz,
                AtUnits& units);
 
-    // In the front end's thread: tile arriving at `arrival` (absolute); waits
-    // until it issues and returns when the FIFO accepted it. Then the HiZ
-    // test runs, recording into the returned job, and launch() starts it.
-    AtJob* admit(const sc_core::sc_time& arrival, sc_core::sc_time& accepted);
+    // Called when a tile issues, with the job to record into: runs the HiZ
+    // unit's functional test (and, through it, the shader and depth unit),
+    // which ends with launch(job).
+    std::function<void(TileTxn&)> on_issue;
+    AtJob* issuing_job() const { return issuing_; }
     void launch(AtJob* job);
-    bool idle() const { return free_contexts() == contexts() && parked_.empty(); }
+    bool idle() const { return free_contexts() == contexts() && parked_.empty() && fifo_.empty() && !in_parked_; }
     sc_core::sc_event& idle_event() { return idle_ev_; }
     void report(nlohmann::json& st) const;
 
@@ -136,6 +152,15 @@ private:
     void after_forward(int ctx);
     tlm::tlm_sync_enum depth_bw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_core::sc_time& d);
     void finish(int ctx);
+    tlm::tlm_sync_enum in_fw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_core::sc_time& d);
+    void try_issue();
+    struct Entry { TileTxn tile; TileCoverage cov; };
+    void take(tlm::tlm_generic_payload& gp);  // into the FIFO
+    std::deque<Entry> fifo_;
+    tlm::tlm_generic_payload* in_parked_ = nullptr;  // FIFO full: END_REQ held back
+    Entry issuing_entry_;
+    AtJob* issuing_ = nullptr;
+    sc_core::sc_event issue_ev_;
     struct Slot { uint64_t seq = 0; bool forwarded = false; sc_core::sc_time issued; };
     int trace_ = -1;
     std::vector<std::unique_ptr<tlm::tlm_generic_payload>> fwd_owned_;
@@ -143,8 +168,7 @@ private:
     sc_core::sc_time cycle_, last_issue_;
     bool have_issue_ = false;
     uint32_t fifo_depth_;
-    std::deque<sc_core::sc_time> issued_;  // the last fifo_depth issue times
-    sc_core::sc_event ctx_free_ev_, idle_ev_;
+    sc_core::sc_event idle_ev_;
     std::vector<Slot> slots_;              // per context
     std::vector<AtJob*> pool_;
     std::vector<std::unique_ptr<AtJob>> owned_;
@@ -152,7 +176,8 @@ private:
     std::vector<int> parked_;              // contexts at their forward point, waiting for their turn
     bool depth_req_out_ = false;           // a tile awaits the depth stage's END_REQ
     sc_core::sc_time fwd_from_;
-    uint64_t tiles_ = 0, slot_waits_ = 0, forward_wait_ps_ = 0;
+    uint64_t tiles_ = 0, slot_waits_ = 0, forward_wait_ps_ = 0, fifo_full_ = 0;
+    bool slot_wait_counted_ = false;
 };
 
 class AtDepthStage : public AtJobRunner {

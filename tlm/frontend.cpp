@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "tlm/at_pipeline.h"
 #include "tlm/watchdog.h"
 
 namespace stochz {
@@ -14,6 +15,10 @@ GeometryFrontEnd::GeometryFrontEnd(sc_module_name name, const Scene& scene, cons
       per_triangle_(cycles(cfg.frontend.cycles_per_triangle, cfg.timing.clock_mhz)) {
     tlm_utils::tlm_quantumkeeper::set_global_quantum(sc_time(cfg.timing.quantum_ns, SC_NS));
     qk_.reset();
+    if (at_mode_) {
+        at_out = std::make_unique<tlm_utils::simple_initiator_socket<GeometryFrontEnd>>("at_out");
+        at_out->register_nb_transport_bw(this, &GeometryFrontEnd::at_bw);
+    }
     SC_HAS_PROCESS(GeometryFrontEnd);
     SC_THREAD(run);
 }
@@ -40,14 +45,18 @@ void GeometryFrontEnd::run() {
             txn.tri = tri;
             txn.id = id++;
             if (timed_) t += per_triangle_;
-            txn.at_arrival = t;
             sc_time delay = timed_ && !at_mode_ ? t - sc_time_stamp() : SC_ZERO_TIME;
-            triangles_out.send(txn, delay);
+            if (at_mode_) {
+                if (t > sc_time_stamp()) wait(t - sc_time_stamp());
+                at_send(txn);
+            } else {
+                triangles_out.send(txn, delay);
+            }
             ++sent_;
             StallNote::progress().store(sent_, std::memory_order_relaxed);
             if (after_triangle) after_triangle();
             if (at_mode_) {
-                t = txn.at_accepted;  // accepted by the rasterizer (absolute)
+                t = sc_time_stamp();  // taken by the rasterizer's FIFO
                 committed_ = t;
             } else if (timed_) {
                 t = sc_time_stamp() + delay;  // accepted by the rasterizer
@@ -74,6 +83,27 @@ void GeometryFrontEnd::run() {
     if (printed) std::fprintf(stderr, "\rstochz: %zu/%zu source triangles, flushing caches\n", total, total);
     frame_end_ = on_frame_end ? on_frame_end(timed_ ? t : sc_time_stamp()) : t;
     finished_ = true;
+}
+
+void GeometryFrontEnd::at_send(TriangleTxn& txn) {
+    AtItemExtension* e = at_gp_.get_extension<AtItemExtension>();
+    if (!e) {
+        e = new AtItemExtension;
+        at_gp_.set_extension(e);
+    }
+    e->item = &txn;
+    tlm::tlm_phase ph = tlm::BEGIN_REQ;
+    sc_time d = SC_ZERO_TIME;
+    tlm::tlm_sync_enum s = (*at_out)->nb_transport_fw(at_gp_, ph, d);
+    if (s == tlm::TLM_COMPLETED) return;
+    if (s != tlm::TLM_ACCEPTED) SC_REPORT_FATAL(name(), "unsupported rasterizer return path");
+    wait(at_taken_ev_);  // the FIFO is full: back-pressure
+}
+
+tlm::tlm_sync_enum GeometryFrontEnd::at_bw(tlm::tlm_generic_payload&, tlm::tlm_phase& ph, sc_time&) {
+    if (ph != tlm::BEGIN_RESP) SC_REPORT_FATAL(name(), "unexpected phase from the rasterizer");
+    at_taken_ev_.notify();
+    return tlm::TLM_COMPLETED;
 }
 
 void GeometryFrontEnd::report(nlohmann::json& st) const {

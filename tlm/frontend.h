@@ -10,6 +10,9 @@
 
 #include <nlohmann/json.hpp>
 #include <systemc>
+#include <memory>
+
+#include <tlm_utils/simple_initiator_socket.h>
 #include <tlm_utils/tlm_quantumkeeper.h>
 
 #include "rtl_models/frontend_core.h"
@@ -23,6 +26,10 @@ namespace stochz {
 class GeometryFrontEnd : public sc_core::sc_module {
 public:
     PipeInitiatorSocket<TriangleTxn> triangles_out;
+    // timing.mode=at: triangles go to the rasterizer's FIFO through the four
+    // phases (BEGIN_REQ at the triangle's time; taken at once, or BEGIN_RESP
+    // when the FIFO has room) and the front end waits in simulated time.
+    std::unique_ptr<tlm_utils::simple_initiator_socket<GeometryFrontEnd>> at_out;
 
     GeometryFrontEnd(sc_core::sc_module_name name, const Scene& scene, const Config& cfg);
 
@@ -44,9 +51,13 @@ public:
 
 private:
     void run();
+    tlm::tlm_sync_enum at_bw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_time& d);
+    void at_send(TriangleTxn& txn);
+    tlm::tlm_generic_payload at_gp_;
+    sc_core::sc_event at_taken_ev_;
     const Scene& scene_;
     bool timed_;
-    bool at_mode_ = false;  // timing.mode=at: no quantum keeper; absolute times on the payload
+    bool at_mode_ = false;  // timing.mode=at: no quantum keeper; waits in simulated time, sends on at_out
     sc_time per_triangle_;
     tlm_utils::tlm_quantumkeeper qk_;
     FrontEndStats stats_;

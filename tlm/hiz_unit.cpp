@@ -73,8 +73,8 @@ sc_time HizUnit::line_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data,
 void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
     AtRecorder* rec = at_ ? AtRecorder::active() : nullptr;
     AtJob* job = nullptr;
-    if (rec) {  // AT: wait until the stage issues the tile; the test runs then
-        job = at_->admit(t.at_arrival, t.at_accepted);
+    if (rec) {  // AT: called by the stage as the tile issues; the test runs now
+        job = at_->issuing_job();
         job->tile = t.tile_index;
         job->triangle_id = t.triangle_id;
         rec->swap(job);

@@ -107,9 +107,13 @@ public:
 
     // Record every coarse decision (for the conservativeness checker).
     void record_decisions(std::vector<CoarseDecisionRecord>* log) { log_ = log; }
-    // timing.mode=at: each tile waits in `stage` until it issues, then its
-    // test runs and its coarse-entry accesses become the stage's job.
+    // timing.mode=at: `stage` calls on_tile_at as each tile issues; the test
+    // runs then and its coarse-entry accesses become the stage's job.
     void attach_at(AtHizStage* stage) { at_ = stage; }
+    void on_tile_at(TileTxn& t) {
+        sc_time d = SC_ZERO_TIME;
+        on_tile(t, d);
+    }
     void report(nlohmann::json& stats) const;
     sc_time last_retire() const { return pipe_.last_retire(); }
     const std::vector<uint32_t>& culls_per_tile() const { return culls_per_tile_; }

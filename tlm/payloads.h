@@ -15,10 +15,8 @@ namespace stochz {
 struct TriangleTxn {
     ClipTriangle tri;
     uint32_t id = 0;  // API order across the frame
-    // timing.mode=at: absolute arrival time, and when the rasterizer's FIFO
-    // took it (returned). AT has no temporal decoupling, and the front end's
-    // own time may lie behind the kernel's (it waited at the HiZ stage).
-    sc_core::sc_time at_arrival, at_accepted;
+    // timing.mode=at: when the rasterizer's FIFO took it (set by the rasterizer).
+    sc_core::sc_time at_accepted;
 };
 
 // A tile of one triangle: its coverage, the triangle's depth function and
@@ -36,8 +34,6 @@ struct TileTxn {
     // when the tile was done (the early-Z shader shades exactly those).
     int samples_passed = -1;
     sc_core::sc_time ztest_done;
-    // timing.mode=at: absolute arrival at HiZ, and when HiZ's FIFO took it (returned).
-    sc_core::sc_time at_arrival, at_accepted;
 };
 
 struct FeedbackTxn {

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "tlm/activity.h"
+#include "tlm/at_pipeline.h"
 #include "tlm/trace.h"
 #include "tlm/watchdog.h"
 
@@ -21,6 +22,15 @@ Rasterizer::Rasterizer(sc_module_name name, const Config& cfg, const SamplePatte
       pipe_(cfg.raster.fifo_depth, 1, cycles(1, cfg.timing.clock_mhz)), debug_stall_(cfg.timing.debug_stall == "rasterizer" ? 1 : cfg.timing.debug_stall == "rasterizer_spin" ? 2 : 0),
       fifo_depth_(cfg.raster.fifo_depth) {
     triangles_in.on_receive([this](TriangleTxn& t, sc_time& d) { on_triangle(t, d); });
+    if (at_mode_) {
+        at_in = std::make_unique<tlm_utils::simple_target_socket<Rasterizer>>("at_in");
+        at_to_hiz = std::make_unique<tlm_utils::simple_initiator_socket<Rasterizer>>("at_to_hiz");
+        at_in->register_nb_transport_fw(this, &Rasterizer::at_in_fw);
+        at_to_hiz->register_nb_transport_bw(this, &Rasterizer::at_hiz_bw);
+        at_setups_.resize(size_t(cfg.raster.fifo_depth) + 2);
+        SC_HAS_PROCESS(Rasterizer);
+        SC_THREAD(at_run);
+    }
     if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
     if (timed_ && Activity::active()) {
         act_fifo_ = Activity::active()->signal("rasterizer.fifo", Activity::Kind::Level, "rasterizer_fifo");
@@ -41,10 +51,14 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
         }
     }
     const sc_time now = sc_time_stamp();
-    const sc_time accepted = timed_ ? pipe_.accept(at_mode_ ? txn.at_arrival : now + delay) : now;
-    sc_time t = timed_ ? pipe_.issue(accepted, out_free_) + setup_time_ : now;
+    // AT: this runs in the rasterizer's own thread, at the triangle's start;
+    // time passes by waits (below), the setup is one of a ring (at_setups_).
+    TriangleSetup& setup_ = at_mode_ ? at_setups_[size_t(at_triangles_ % at_setups_.size())] : this->setup_;
+    const sc_time accepted = at_mode_ ? txn.at_accepted : timed_ ? pipe_.accept(now + delay) : now;
+    sc_time t = at_mode_ ? now + setup_time_ : timed_ ? pipe_.issue(accepted, out_free_) + setup_time_ : now;
     const sc_time started = t - setup_time_;
     ++in_;
+    bool sent_any = false;
     SetupResult res = setup_triangle(txn.tri, geo_, format_, setup_, &globals_, defocus6_);
     if (res != SetupResult::Ok) {
         switch (res) {
@@ -80,13 +94,22 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
                 tile.cov = &cov_;
                 tile.tile_index = uint32_t(geo_.tile_index(tx, ty, g));
                 tile.triangle_id = txn.id;
-                sc_time d = timed_ && !at_mode_ ? t - now : SC_ZERO_TIME;
-                tile.at_arrival = t;
+                if (at_mode_) {  // reach the tile's time, then until HiZ's FIFO took it
+                    if (t > sc_time_stamp()) wait(t - sc_time_stamp());
+                    at_send_tile(tile);
+                    t = max_t(t, sc_time_stamp());
+                    sent_any = true;
+                    continue;
+                }
+                sc_time d = timed_ ? t - now : SC_ZERO_TIME;
                 tiles_out.send(tile, d);
-                if (at_mode_) t = max_t(t, tile.at_accepted);
-                else if (timed_) t = max_t(t, now + d);  // blocked until HiZ accepted it
+                if (timed_) t = max_t(t, now + d);  // blocked until HiZ accepted it
             }
         if (!any) ++no_samples_;
+    }
+    if (at_mode_) {
+        if (t > sc_time_stamp()) wait(t - sc_time_stamp());  // the last coverage cycles
+        if (sent_any) ++at_triangles_;  // its setup stays in the ring while its tiles wait at HiZ
     }
     if (timed_) {
         out_free_ = t;
@@ -97,8 +120,62 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
             Activity::active()->interval(act_busy_, started, t);
         }
     }
-    txn.at_accepted = accepted;
     delay = timed_ && !at_mode_ ? accepted - now : SC_ZERO_TIME;
+}
+
+tlm::tlm_sync_enum Rasterizer::at_in_fw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_time&) {
+    if (ph != tlm::BEGIN_REQ) SC_REPORT_FATAL(name(), "unexpected phase");
+    if (at_fifo_.size() < fifo_depth_ && !at_parked_) {
+        at_fifo_.push_back(*static_cast<const TriangleTxn*>(gp.get_extension<AtItemExtension>()->item));
+        at_fifo_.back().at_accepted = sc_time_stamp();
+        at_tri_ev_.notify();
+        return tlm::TLM_COMPLETED;  // taken at once
+    }
+    at_parked_ = &gp;  // FIFO full: taken (BEGIN_RESP, END_REQ implied) when the next triangle starts
+    return tlm::TLM_ACCEPTED;
+}
+
+void Rasterizer::at_run() {
+    for (;;) {
+        while (at_fifo_.empty()) wait(at_tri_ev_);
+        TriangleTxn txn = at_fifo_.front();
+        at_fifo_.pop_front();
+        if (at_parked_) {
+            tlm::tlm_generic_payload* p = at_parked_;
+            at_parked_ = nullptr;
+            at_fifo_.push_back(*static_cast<const TriangleTxn*>(p->get_extension<AtItemExtension>()->item));
+            at_fifo_.back().at_accepted = sc_time_stamp();
+            tlm::tlm_phase ph = tlm::BEGIN_RESP;
+            sc_time d = SC_ZERO_TIME;
+            (*at_in)->nb_transport_bw(*p, ph, d);
+        }
+        at_busy_ = true;
+        sc_time d = SC_ZERO_TIME;
+        on_triangle(txn, d);
+        at_busy_ = false;
+        if (at_idle()) at_idle_ev_.notify();
+    }
+}
+
+void Rasterizer::at_send_tile(TileTxn& tile) {
+    AtItemExtension* e = at_tile_gp_.get_extension<AtItemExtension>();
+    if (!e) {
+        e = new AtItemExtension;
+        at_tile_gp_.set_extension(e);
+    }
+    e->item = &tile;
+    tlm::tlm_phase ph = tlm::BEGIN_REQ;
+    sc_time d = SC_ZERO_TIME;
+    tlm::tlm_sync_enum s = (*at_to_hiz)->nb_transport_fw(at_tile_gp_, ph, d);
+    if (s == tlm::TLM_COMPLETED) return;
+    if (s != tlm::TLM_ACCEPTED) SC_REPORT_FATAL(name(), "unsupported HiZ-stage return path");
+    wait(at_hiz_end_req_ev_);  // back-pressure (not a stall's cause: no StallNote)
+}
+
+tlm::tlm_sync_enum Rasterizer::at_hiz_bw(tlm::tlm_generic_payload&, tlm::tlm_phase& ph, sc_time&) {
+    if (ph != tlm::BEGIN_RESP) SC_REPORT_FATAL(name(), "unexpected phase from the HiZ stage");
+    at_hiz_end_req_ev_.notify();
+    return tlm::TLM_COMPLETED;
 }
 
 void Rasterizer::report(nlohmann::json& st) const {

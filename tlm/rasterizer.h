@@ -6,8 +6,14 @@
 #pragma once
 #include <string>
 
+#include <deque>
+#include <memory>
+#include <vector>
+
 #include <nlohmann/json.hpp>
 #include <systemc>
+#include <tlm_utils/simple_initiator_socket.h>
+#include <tlm_utils/simple_target_socket.h>
 
 #include "tlm/config.h"
 #include "tlm/payloads.h"
@@ -27,8 +33,29 @@ public:
     void report(nlohmann::json& stats) const;
     sc_time last_retire() const { return pipe_.last_retire(); }
 
+    // timing.mode=at: the input FIFO is a four-phase target (BEGIN_REQ
+    // carries a TriangleTxn, END_REQ when the FIFO takes a copy) drained by
+    // the rasterizer's own thread, which waits out setup and coverage cycles
+    // and sends each tile to the AT HiZ stage (END_REQ: its FIFO took it).
+    std::unique_ptr<tlm_utils::simple_target_socket<Rasterizer>> at_in;
+    std::unique_ptr<tlm_utils::simple_initiator_socket<Rasterizer>> at_to_hiz;
+    bool at_idle() const { return at_fifo_.empty() && !at_parked_ && !at_busy_; }
+    sc_core::sc_event& at_idle_event() { return at_idle_ev_; }
+
 private:
     void on_triangle(TriangleTxn& t, sc_time& delay);
+    void at_run();
+    tlm::tlm_sync_enum at_in_fw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_core::sc_time& d);
+    tlm::tlm_sync_enum at_hiz_bw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_core::sc_time& d);
+    void at_send_tile(TileTxn& tile);
+    std::deque<TriangleTxn> at_fifo_;
+    tlm::tlm_generic_payload* at_parked_ = nullptr;
+    bool at_busy_ = false;
+    sc_core::sc_event at_tri_ev_, at_hiz_end_req_ev_, at_idle_ev_;
+    tlm::tlm_generic_payload at_tile_gp_;
+    // A tile's setup must outlive it in the HiZ FIFO: one setup per triangle in a ring.
+    std::vector<TriangleSetup> at_setups_;
+    uint64_t at_triangles_ = 0;
 
     const SamplePattern& pattern_;
     TileGeometry geo_;
@@ -37,7 +64,7 @@ private:
     uint64_t by_kind_[kDepthFunctionKinds] = {};
     DepthFormat format_;
     bool timed_;
-    bool at_mode_ = false;  // timing.mode=at: absolute times on the payloads (TriangleTxn::at_arrival)
+    bool at_mode_ = false;  // timing.mode=at: its own thread behind a four-phase FIFO (at_in)
     double clock_mhz_;
     uint32_t samples_per_cycle_;
     sc_time setup_time_;

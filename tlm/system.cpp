@@ -212,7 +212,7 @@ struct Top : sc_module {
             watchdog.frame_done();
             return end;
         };
-        if (cfg.timing.debug_stall == "bus") bus.debug_stall_after(64);
+        if (cfg.timing.debug_stall == "bus" && !cfg.at()) bus.debug_stall_after(64);
         bus.check_order(cfg.timing.bus_order_check);
         if (cfg.timed() && Activity::active()) {
             // Depth-unit tiles in flight: from issue to the last write of each tile.
@@ -234,6 +234,7 @@ struct Top : sc_module {
                                     cfg.memory.clock_mhz);
         at_bus = std::make_unique<AtMemoryBus>("at_bus", map, slot, sc_time(cfg.memory.latency_ns, SC_NS), memory.dram());
         at_bus->set_shared_queue(cfg.memory.bus_queue_depth);
+        if (cfg.timing.debug_stall == "bus") at_bus->debug_stall_after(64);
         CacheBlock* fn[kAtCaches] = {&depth_cache, &tile_table_cache, &hiz_cache};
         const uint32_t hit[kAtCaches] = {depth_cache_config(cfg, g).hit_cycles, cfg.cache.tile_table.hit_cycles,
                                          HizUnit::cache_config(cfg).hit_cycles};
@@ -253,6 +254,9 @@ struct Top : sc_module {
             at_depth->to_cache[i].bind(at_cache[i]->target);
         }
         at_hiz->to_depth.bind(at_depth->tiles_in);
+        frontend.at_out->bind(*raster.at_in);
+        raster.at_to_hiz->bind(at_hiz->tiles_in);
+        at_hiz->on_issue = [this](TileTxn& t) { hiz.on_tile_at(t); };
         hiz.attach_at(at_hiz.get());
         depth_unit.attach_at(at_depth.get());
         at_depth->on_feedback = [this](const FeedbackMessage& m) { depth_unit.deliver_feedback(m); };
@@ -266,7 +270,8 @@ struct Top : sc_module {
     // AT frame end, in the front end's thread: let the pipeline drain, flush
     // the caches (functionally, recorded), replay the flush, wait for the bus.
     sc_time at_frame_end() {
-        while (!(at_hiz->idle() && at_depth->idle())) wait(at_hiz->idle_event() | at_depth->idle_event());
+        while (!(raster.at_idle() && at_hiz->idle() && at_depth->idle()))
+            wait(raster.at_idle_event() | at_hiz->idle_event() | at_depth->idle_event());
         flush_job.reset();
         at_rec->swap(&flush_job);
         const sc_time now = sc_time_stamp();

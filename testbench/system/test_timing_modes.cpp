@@ -201,6 +201,8 @@ TEST(TimingModes, WatchdogNamesTheBlockedModule) {
         {"--set timing.debug_stall=rasterizer", "rasterizer", "no progress"},
         {"--set timing.debug_stall=rasterizer --set timing.mode=functional", "rasterizer", "no progress"},
         {"--set timing.debug_stall=bus", "bus", "no progress"},
+        {"--set timing.debug_stall=rasterizer --set timing.mode=at", "rasterizer", "no progress"},
+        {"--set timing.debug_stall=bus --set timing.mode=at", "blocked: bus", "no progress"},
         {"--set timing.watchdog_sim_ns=10000", "timing.watchdog_sim_ns", "simulated time"},
         {"--set timing.debug_stall=rasterizer_spin --set timing.watchdog_ms=300", "rasterizer", "timing.watchdog_ms"},
     };
