@@ -152,14 +152,7 @@ void AtCache::evt_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase& ph) {
 }
 
 tlm::tlm_generic_payload* AtCache::bus_payload(uint32_t op, const AtBusTxn& t) {
-    tlm::tlm_generic_payload* gp;
-    if (bus_pool_.empty()) {
-        owned_.push_back(std::make_unique<tlm::tlm_generic_payload>());
-        gp = owned_.back().get();
-    } else {
-        gp = bus_pool_.back();
-        bus_pool_.pop_back();
-    }
+    tlm::tlm_generic_payload* gp = bus_payloads_.take();
     gp->set_command(t.write ? tlm::TLM_WRITE_COMMAND : tlm::TLM_READ_COMMAND);
     gp->set_address(t.addr);
     gp->set_data_ptr(nullptr);  // data moved functionally (tlm/at_job.h)
@@ -199,7 +192,7 @@ tlm::tlm_sync_enum AtCache::nb_transport_bw(tlm::tlm_generic_payload& gp, tlm::t
     if (ph != tlm::BEGIN_RESP) SC_REPORT_FATAL(name(), "unexpected phase from the bus");
     const uint32_t op = tag_of(gp);
     const bool read = gp.is_read();
-    bus_pool_.push_back(&gp);
+    bus_payloads_.give(&gp);
     if (read && --ops_[op].reads_left == 0) fill_done(op);
     return tlm::TLM_COMPLETED;
 }

@@ -88,10 +88,9 @@ private:
     std::vector<uint32_t> free_ops_;
     tlm_utils::peq_with_cb_and_phase<AtCache> req_peq_, evt_peq_;
     // Bus transactions: payload pool, queue, the one awaiting END_REQ.
-    std::vector<tlm::tlm_generic_payload*> bus_pool_;
+    AtPool<tlm::tlm_generic_payload> bus_payloads_;
     std::deque<tlm::tlm_generic_payload*> bus_q_;
     bool bus_req_out_ = false;
-    std::vector<std::unique_ptr<tlm::tlm_generic_payload>> owned_;
     uint64_t accesses_ = 0, misses_ = 0, fill_merges_ = 0, port_wait_ps_ = 0, fill_ps_ = 0;
     uint64_t in_flight_ = 0;
     int trace_ = -1;

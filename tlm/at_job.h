@@ -21,6 +21,7 @@
 // barrier waits for every waited-on op before it, then occupies its resource.
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <systemc>
@@ -28,6 +29,27 @@
 #include "rtl_models/hiz_core.h"
 
 namespace stochz {
+
+// Objects (payloads, jobs) reused instead of allocated per transaction: the
+// pool owns them all; take() hands out a free one, give() returns it.
+template <class T>
+class AtPool {
+public:
+    T* take() {
+        if (free_.empty()) {
+            owned_.push_back(std::make_unique<T>());
+            return owned_.back().get();
+        }
+        T* t = free_.back();
+        free_.pop_back();
+        return t;
+    }
+    void give(T* t) { free_.push_back(t); }
+
+private:
+    std::vector<std::unique_ptr<T>> owned_;
+    std::vector<T*> free_;
+};
 
 enum class AtCacheId : uint8_t { Depth = 0, TileTable = 1, Hiz = 2, None = 3 };
 constexpr int kAtCaches = 3;

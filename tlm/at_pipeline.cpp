@@ -77,14 +77,7 @@ void AtJobRunner::advance(int ctx) {
     while (c.pos < end) {
         const AtItem& it = job.items[c.pos];
         if (it.kind == AtItem::Op) {
-            tlm::tlm_generic_payload* gp;
-            if (pool_.empty()) {
-                owned_.push_back(std::make_unique<tlm::tlm_generic_payload>());
-                gp = owned_.back().get();
-            } else {
-                gp = pool_.back();
-                pool_.pop_back();
-            }
+            tlm::tlm_generic_payload* gp = payloads_.take();
             AtOpExtension* e = ext_of(*gp);
             e->item = &it;
             e->job = &job;
@@ -169,7 +162,7 @@ tlm::tlm_sync_enum AtJobRunner::nb_transport_bw(int port, tlm::tlm_generic_paylo
     const AtItem* item = e->item;
     AtJob* job = const_cast<AtJob*>(e->job);
     const int ctx = int(e->tag);
-    pool_.push_back(&gp);
+    payloads_.give(&gp);
     --job->outstanding;
     if (item->wait) {
         Ctx& c = ctx_[size_t(ctx)];
@@ -240,14 +233,7 @@ void AtHizStage::try_issue() {
             sc_time d = SC_ZERO_TIME;
             tiles_in->nb_transport_bw(*p, ph, d);
         }
-        AtJob* j;
-        if (pool_.empty()) {
-            owned_.push_back(std::make_unique<AtJob>());
-            j = owned_.back().get();
-        } else {
-            j = pool_.back();
-            pool_.pop_back();
-        }
+        AtJob* j = jobs_.take();
         j->reset();
         j->posted_writes = true;
         issuing_ = j;
@@ -284,14 +270,7 @@ void AtHizStage::forward_ready() {
             after_forward(ctx);  // culled (or every sample discarded): nothing goes on
             continue;
         }
-        tlm::tlm_generic_payload* gp;
-        if (fwd_pool_.empty()) {
-            fwd_owned_.push_back(std::make_unique<tlm::tlm_generic_payload>());
-            gp = fwd_owned_.back().get();
-        } else {
-            gp = fwd_pool_.back();
-            fwd_pool_.pop_back();
-        }
+        tlm::tlm_generic_payload* gp = forwards_.take();
         AtOpExtension* e = ext_of(*gp);
         e->job = next;
         e->item = nullptr;
@@ -327,7 +306,7 @@ tlm::tlm_sync_enum AtHizStage::depth_bw(tlm::tlm_generic_payload& gp, tlm::tlm_p
         forward_ready();
         return tlm::TLM_ACCEPTED;
     }
-    fwd_pool_.push_back(&gp);  // BEGIN_RESP: the depth unit is done with the tile
+    forwards_.give(&gp);  // BEGIN_RESP: the depth unit is done with the tile
     return tlm::TLM_COMPLETED;
 }
 
@@ -363,14 +342,7 @@ AtDepthStage::AtDepthStage(sc_module_name name, uint32_t fifo_depth, uint32_t ti
 }
 
 AtJob* AtDepthStage::new_job() {
-    AtJob* j;
-    if (pool_.empty()) {
-        owned_.push_back(std::make_unique<AtJob>());
-        j = owned_.back().get();
-    } else {
-        j = pool_.back();
-        pool_.pop_back();
-    }
+    AtJob* j = jobs_.take();
     j->reset();
     return j;
 }

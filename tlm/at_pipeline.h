@@ -107,8 +107,7 @@ private:
     std::vector<Ctx> ctx_;
     std::vector<int> free_ctx_;
     Port ports_[kAtCaches];
-    std::vector<std::unique_ptr<tlm::tlm_generic_payload>> owned_;
-    std::vector<tlm::tlm_generic_payload*> pool_;
+    AtPool<tlm::tlm_generic_payload> payloads_;
     tlm_utils::peq_with_cb_and_phase<AtJobRunner> wake_;
 };
 
@@ -147,7 +146,7 @@ public:
 
 private:
     void on_stop(int ctx) override;
-    void recycle(AtJob* job) override { pool_.push_back(job); }
+    void recycle(AtJob* job) override { jobs_.give(job); }
     void forward_ready();
     void after_forward(int ctx);
     tlm::tlm_sync_enum depth_bw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_core::sc_time& d);
@@ -163,15 +162,13 @@ private:
     sc_core::sc_event issue_ev_;
     struct Slot { uint64_t seq = 0; bool forwarded = false; sc_core::sc_time issued; };
     int trace_ = -1;
-    std::vector<std::unique_ptr<tlm::tlm_generic_payload>> fwd_owned_;
-    std::vector<tlm::tlm_generic_payload*> fwd_pool_;
+    AtPool<tlm::tlm_generic_payload> forwards_;
     sc_core::sc_time cycle_, last_issue_;
     bool have_issue_ = false;
     uint32_t fifo_depth_;
     sc_core::sc_event idle_ev_;
     std::vector<Slot> slots_;              // per context
-    std::vector<AtJob*> pool_;
-    std::vector<std::unique_ptr<AtJob>> owned_;
+    AtPool<AtJob> jobs_;
     uint64_t seq_ = 0, next_forward_ = 0;
     std::vector<int> parked_;              // contexts at their forward point, waiting for their turn
     bool depth_req_out_ = false;           // a tile awaits the depth stage's END_REQ
@@ -201,7 +198,7 @@ public:
 private:
     tlm::tlm_sync_enum nb_transport_fw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_core::sc_time& d);
     void on_stop(int ctx) override;
-    void recycle(AtJob* job) override { pool_.push_back(job); }
+    void recycle(AtJob* job) override { jobs_.give(job); }
     // The depth-test ALUs take tiles in issue order, as the LT depth unit does.
     bool barrier_ready(int ctx, const AtItem& it) override;
     void barrier_booked(int ctx, const AtItem& it) override;
@@ -227,8 +224,7 @@ private:
     std::vector<tlm::tlm_generic_payload*> ctx_gp_;
     std::vector<sc_core::sc_time> ctx_issue_;
     sc_core::sc_event issue_ev_, idle_ev_;
-    std::vector<AtJob*> pool_;
-    std::vector<std::unique_ptr<AtJob>> owned_;
+    AtPool<AtJob> jobs_;
     int trace_ = -1;
     int flush_ctx_ = -1;  // one context beyond tiles_in_flight replays the flush
     int busy_tiles_ = 0, tile_contexts_;

@@ -295,25 +295,32 @@ TEST(Cli, ZeroMotionAndZeroApertureGiveTheStaticDepthBuffer) {
     EXPECT_EQ(zero.stats["depth_buffer"]["hash"], still.stats["depth_buffer"]["hash"]);
 }
 
+// Complete events per block of a perfetto trace (lanes "block #2" folded into
+// their block), and the end of the last one (us).
+std::map<std::string, size_t> perfetto_events_per_block(const std::string& file, double& last_end) {
+    auto t = nlohmann::json::parse(slurp(file));
+    std::map<int, std::string> tracks;
+    std::map<std::string, size_t> per_track;
+    for (const auto& e : t["traceEvents"]) {
+        if (e["ph"] == "M") {
+            std::string n = e["args"]["name"];
+            tracks[e["tid"].get<int>()] = n.substr(0, n.find(" #"));
+            continue;
+        }
+        EXPECT_EQ(e["ph"], "X");
+        EXPECT_GE(e["dur"].get<double>(), 0.0);
+        ++per_track[tracks.at(e["tid"].get<int>())];
+        last_end = std::max(last_end, e["ts"].get<double>() + e["dur"].get<double>());
+    }
+    return per_track;
+}
+
 TEST(Cli, PerfettoTraceHoldsEveryBlocksTimeline) {
     std::string out = temp_dir("trace");
     CliRun r = run_cli("run --quiet --trace perfetto --out " + out, out);
     ASSERT_EQ(r.rc, 0) << r.err;
-    auto t = nlohmann::json::parse(slurp(out + "/trace.json"));
-    std::map<int, std::string> tracks;
-    std::map<std::string, size_t> per_track;
     double last_end = 0;
-    for (const auto& e : t["traceEvents"]) {
-        if (e["ph"] == "M") {
-            std::string n = e["args"]["name"];
-            tracks[e["tid"].get<int>()] = n.substr(0, n.find(" #"));  // lanes of one block
-            continue;
-        }
-        ASSERT_EQ(e["ph"], "X");
-        ASSERT_GE(e["dur"].get<double>(), 0.0);
-        ++per_track[tracks.at(e["tid"].get<int>())];
-        last_end = std::max(last_end, e["ts"].get<double>() + e["dur"].get<double>());
-    }
+    auto per_track = perfetto_events_per_block(out + "/trace.json", last_end);
     for (const char* b : {"stochz.rasterizer", "stochz.hiz", "stochz.depth_unit", "stochz.depth_cache", "stochz.bus"})
         EXPECT_GT(per_track[b], 0u) << b;
     // As many rasterizer events as triangles, bus events as transactions.
@@ -331,19 +338,8 @@ TEST(Cli, PerfettoTraceInApproximatelyTimedMode) {
     std::string out = temp_dir("trace_at");
     CliRun r = run_cli("run --quiet --trace perfetto --set timing.mode=at --out " + out, out);
     ASSERT_EQ(r.rc, 0) << r.err;
-    auto t = nlohmann::json::parse(slurp(out + "/trace.json"));
-    std::map<int, std::string> tracks;
-    std::map<std::string, size_t> per_track;
     double last_end = 0;
-    for (const auto& e : t["traceEvents"]) {
-        if (e["ph"] == "M") {
-            std::string n = e["args"]["name"];
-            tracks[e["tid"].get<int>()] = n.substr(0, n.find(" #"));
-            continue;
-        }
-        ++per_track[tracks.at(e["tid"].get<int>())];
-        last_end = std::max(last_end, e["ts"].get<double>() + e["dur"].get<double>());
-    }
+    auto per_track = perfetto_events_per_block(out + "/trace.json", last_end);
     EXPECT_EQ(per_track["stochz.rasterizer"], r.stats["raster"]["triangles_in"].get<size_t>());
     EXPECT_EQ(per_track["stochz.at_bus"], r.stats["memory"]["transactions"].get<size_t>());
     EXPECT_EQ(per_track["stochz.at_depth"], r.stats["ztest"]["tiles"].get<size_t>());
