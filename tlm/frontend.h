@@ -1,9 +1,11 @@
 // Geometry front end: walks the scene's draws in API order, transforms and
 // clips each draw's triangles (rtl_models/frontend_core.h) and streams them to
-// the rasterizer, one every `cycles_per_triangle`. It is the only thread of
-// the pipeline: every other block reacts to the transactions it starts, with
-// time carried in the annotated delays (loosely timed, temporal decoupling
-// through a tlm_quantumkeeper). At the end it flushes the caches.
+// the rasterizer, one every `cycles_per_triangle`. In LT it is the only
+// thread of the pipeline: every other block reacts to the transactions it
+// starts, with time carried in the annotated delays (temporal decoupling
+// through a tlm_quantumkeeper). In AT it waits in simulated time and hands
+// triangles to the rasterizer's own thread through the four phases
+// (docs/TIMING.md). At the end it flushes the caches.
 #pragma once
 #include <functional>
 #include <vector>
