@@ -119,15 +119,17 @@ double rms_error_pct(const std::vector<double>& a, const std::vector<double>& re
 // A log-x line chart of wall time and of the errors against quantum.
 std::string svg(const std::vector<BenchRun>& runs, const json& rows, const std::string& title,
                 const std::string& ref_name) {
-    std::vector<double> q, wall, ferr, berr;
-    double functional_wall = -1;
+    std::vector<double> q, wall, ferr, berr, berr1;
+    double functional_wall = -1, at_wall = -1;
     for (size_t i = 0; i < runs.size(); ++i) {
         if (runs[i].mode == "functional") functional_wall = runs[i].wall_s;
+        if (runs[i].mode == "at") at_wall = runs[i].wall_s;
         if (runs[i].mode != "lt") continue;
         q.push_back(runs[i].quantum_ns);
         wall.push_back(runs[i].wall_s);
         ferr.push_back(std::fabs(rows[i]["frame_time_error_pct"].get<double>()));
         berr.push_back(rows[i]["bandwidth_rms_error_pct"].get<double>());
+        berr1.push_back(rows[i]["bandwidth_rms_error_pct_1pct_bins"].get<double>());
     }
     const int W = 900, H = 360, pw = 380, ph = 250, top = 50;
     std::ostringstream o;
@@ -137,9 +139,12 @@ std::string svg(const std::vector<BenchRun>& runs, const json& rows, const std::
     if (q.empty()) return o.str() + "</svg>\n";
     const double lq0 = std::log10(*std::min_element(q.begin(), q.end())),
                  lq1 = std::max(lq0 + 1, std::log10(*std::max_element(q.begin(), q.end())));
+    // Reference levels (a mode without a quantum) are dashed horizontal lines.
+    using Levels = std::vector<std::pair<double, std::string>>;
     auto panel = [&](int x0, const std::string& ylabel, std::vector<std::pair<std::vector<double>, std::string>> lines,
-                     double hline, const std::string& hlabel) {
-        double ymax = hline > 0 ? hline : 0;
+                     const Levels& levels) {
+        double ymax = 0;
+        for (auto& h : levels) ymax = std::max(ymax, h.first);
         for (auto& l : lines)
             for (double v : l.first) ymax = std::max(ymax, v);
         if (ymax <= 0) ymax = 1;
@@ -172,14 +177,17 @@ std::string svg(const std::vector<BenchRun>& runs, const json& rows, const std::
             ly += 14;
             ++ci;
         }
-        if (hline > 0)
-            o << "<line x1=\"" << x0 << "\" x2=\"" << x0 + pw << "\" y1=\"" << Y(hline) << "\" y2=\"" << Y(hline)
-              << "\" stroke=\"gray\" stroke-dasharray=\"4 3\"/>\n<text x=\"" << x0 + 4 << "\" y=\"" << Y(hline) - 4
-              << "\" fill=\"gray\">" << hlabel << "</text>\n";
+        for (auto& h : levels) {
+            if (h.first <= 0) continue;
+            o << "<line x1=\"" << x0 << "\" x2=\"" << x0 + pw << "\" y1=\"" << Y(h.first) << "\" y2=\"" << Y(h.first)
+              << "\" stroke=\"gray\" stroke-dasharray=\"4 3\"/>\n<text x=\"" << x0 + 4 << "\" y=\"" << Y(h.first) - 4
+              << "\" fill=\"gray\">" << h.second << "</text>\n";
+        }
     };
-    panel(60, "wall time (s)", {{wall, "lt"}}, functional_wall, "functional");
-    panel(500, "error vs " + ref_name + " (%)", {{ferr, "|frame time error|"}, {berr, "bandwidth curve RMS error"}}, 0,
-          "");
+    panel(60, "wall time (s)", {{wall, "lt"}}, Levels{{functional_wall, "functional"}, {at_wall, "at"}});
+    panel(500, "error vs " + ref_name + " (%)",
+          {{ferr, "|frame time error|"}, {berr, "bandwidth RMS error, 1 us bins"}, {berr1, "bandwidth RMS error, 1% bins"}},
+          Levels{});
     o << "</svg>\n";
     return o.str();
 }
