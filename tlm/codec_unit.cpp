@@ -52,7 +52,7 @@ CodecUnit::CodecUnit(sc_module_name name, const Config& cfg, const MemoryMap& ma
       d_lat_(cycles(cfg.codec.decompress_cycles, cfg.timing.clock_mhz)),
       d_int_(cycles(cfg.codec.decompress_interval_cycles, cfg.timing.clock_mhz)),
       transaction_bytes_(cfg.memory.transaction_bytes) {
-    if (!codec_) throw std::logic_error("codec not implemented: " + cfg.codec.name);  // config rejects it first
+    if (!codec_) throw std::logic_error("make_codec has no codec named " + cfg.codec.name);  // config accepts only its names
     if (placement_ == Placement::Hybrid) {
         CodecOptions o = cfg.codec.options();
         o.do_opportunistic = false;

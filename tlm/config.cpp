@@ -163,18 +163,15 @@ struct Reader {
         }
         return v;
     }
-    std::string s(const std::string& p, std::initializer_list<const char*> allowed,
-                  std::initializer_list<const char*> implemented) const {
+    std::string s(const std::string& p, std::initializer_list<const char*> allowed) const {
         std::string v = at(p).get<std::string>();
-        bool known = false, done = false;
+        bool known = false;
         for (auto a : allowed) known = known || v == a;
-        for (auto a : implemented) done = done || v == a;
         if (!known) {
             std::string list;
             for (auto a : allowed) list += std::string(list.empty() ? "" : " | ") + a;
             throw input_error(file, p, "unknown value \"" + v + "\" (expected " + list + ")");
         }
-        if (!done) throw input_error(file, p, "\"" + v + "\" is not implemented yet");
         return v;
     }
 };
@@ -217,10 +214,7 @@ void check_codec_combination(const Config& c, const std::string& file) {
 Config parse_config(const json& cfg, const std::string& file) {
     Reader r{cfg, file};
     Config c;
-    c.hiz.algorithm = r.s("hiz.algorithm",
-                          {"none", "oracle", "forward", "instant_feedback", "feedback", "zmask",
-                           "packed_zmask", "tzslice"},
-                          {"none", "oracle", "forward", "instant_feedback", "feedback", "zmask",
+    c.hiz.algorithm = r.s("hiz.algorithm", {"none", "oracle", "forward", "instant_feedback", "feedback", "zmask",
                            "packed_zmask", "tzslice"});
     c.hiz.latency_cycles = uint32_t(r.u("hiz.latency_cycles", 0, 1000));
     c.hiz.zmask_layers = uint32_t(r.u("hiz.zmask_layers", 2, 4));
@@ -228,7 +222,7 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.hiz.feedback_delay_tiles = r.u("hiz.feedback_delay_tiles", 0, uint64_t(1) << 40);
     if (c.hiz.feedback_delay_tiles && c.hiz.algorithm != "feedback")
         throw input_error(file, "hiz.feedback_delay_tiles", "is only used by hiz.algorithm=feedback (got " + c.hiz.algorithm + ")");
-    c.hiz.feedback_trigger = r.s("hiz.feedback_trigger", {"update", "eviction"}, {"update", "eviction"});
+    c.hiz.feedback_trigger = r.s("hiz.feedback_trigger", {"update", "eviction"});
     if (c.hiz.feedback_trigger == "eviction" && c.hiz.algorithm != "feedback" && c.hiz.algorithm != "instant_feedback")
         throw input_error(file, "hiz.feedback_trigger",
                           "eviction is only used by hiz.algorithm=feedback or instant_feedback (got " + c.hiz.algorithm + ")");
@@ -236,8 +230,8 @@ Config parse_config(const json& cfg, const std::string& file) {
         throw input_error(file, "hiz.zmask_layers", "PACKED ZMASK has two layers (its 128-bit tile has room for three values)");
     c.hiz.zmask_samples = uint32_t(r.u("hiz.zmask_samples", 16, 128));
     if (!pow2(c.hiz.zmask_samples)) throw input_error(file, "hiz.zmask_samples", "must be 16, 32, 64 or 128");
-    c.codec.placement = r.s("codec.placement", {"pre", "post", "hybrid"}, {"pre", "post", "hybrid"});
-    c.codec.do_update = r.s("codec.depth_offset.update", {"brute", "opportunistic"}, {"brute", "opportunistic"});
+    c.codec.placement = r.s("codec.placement", {"pre", "post", "hybrid"});
+    c.codec.do_update = r.s("codec.depth_offset.update", {"brute", "opportunistic"});
     c.codec.do_ref_bits = uint32_t(r.u("codec.depth_offset.ref_bits", 16, 32));
     if (c.codec.do_ref_bits != 16 && c.codec.do_ref_bits != 32)
         throw input_error(file, "codec.depth_offset.ref_bits", "must be 16 or 32");
@@ -248,7 +242,7 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.codec.decompress_cycles = uint32_t(r.u("codec.decompress_cycles", 0, 100000));
     c.codec.decompress_interval_cycles = uint32_t(r.u("codec.decompress_interval_cycles", 0, 100000));
     {
-        // The codec is implemented when make_codec builds it (rtl_models/codec.cpp).
+        // Every name here is one make_codec builds (rtl_models/codec.cpp).
         const std::string name = r.at("codec.name").get<std::string>();
         bool known = false;
         for (const char* a : {"raw", "depth_offset", "plane", "combined", "anchor", "aham11", "aham11_do", "gpe"})
@@ -257,8 +251,6 @@ Config parse_config(const json& cfg, const std::string& file) {
             throw input_error(file, "codec.name", "unknown value \"" + name +
                               "\" (expected raw | depth_offset | plane | combined | anchor | aham11 | aham11_do | gpe)");
         c.codec.name = name;
-        if (!make_codec(c.codec.options()))
-            throw input_error(file, "codec.name", "\"" + name + "\" is not implemented yet");
     }
     auto cache = [&](const std::string& p, CacheConfig& k) {
         k.size_kb = uint32_t(r.u(p + ".size_kb", 1, 1u << 20));
@@ -267,7 +259,7 @@ Config parse_config(const json& cfg, const std::string& file) {
         k.line_bytes = uint32_t(r.u(p + ".line_bytes", 64, 256));
         if (k.line_bytes != 64 && k.line_bytes != 128 && k.line_bytes != 256)
             throw input_error(file, p + ".line_bytes", "must be 64, 128 or 256");
-        k.set_index = r.s(p + ".set_index", {"modulo", "xor"}, {"modulo", "xor"});
+        k.set_index = r.s(p + ".set_index", {"modulo", "xor"});
         uint64_t lines = uint64_t(k.size_kb) * 1024 / k.line_bytes;
         if (k.ways && lines % k.ways)
             throw input_error(file, p + ".ways", "cache of " + std::to_string(lines) +
@@ -283,12 +275,11 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.memory.transaction_bytes = uint32_t(r.u("memory.transaction_bytes", 16, 64));
     if (c.memory.transaction_bytes != 16 && c.memory.transaction_bytes != 32 && c.memory.transaction_bytes != 64)
         throw input_error(file, "memory.transaction_bytes", "must be 16, 32 or 64");
-    c.memory.model = r.s("memory.model", {"fixed", "ddr4_2400", "lpddr4_3200", "gddr6_16g", "hbm2", "hbm2_14_14_14"},
-                         {"fixed", "ddr4_2400", "lpddr4_3200", "gddr6_16g", "hbm2", "hbm2_14_14_14"});
+    c.memory.model = r.s("memory.model", {"fixed", "ddr4_2400", "lpddr4_3200", "gddr6_16g", "hbm2", "hbm2_14_14_14"});
     c.memory.channels = uint32_t(r.u("memory.channels", 1, 64));
-    c.memory.page_policy = r.s("memory.page_policy", {"open", "closed"}, {"open", "closed"});
+    c.memory.page_policy = r.s("memory.page_policy", {"open", "closed"});
     c.memory.bus_queue_depth = uint32_t(r.u("memory.bus_queue_depth", 0, 4096));
-    c.timing.mode = r.s("timing.mode", {"functional", "lt", "at"}, {"functional", "lt", "at"});
+    c.timing.mode = r.s("timing.mode", {"functional", "lt", "at"});
     c.timing.quantum_ns = r.f("timing.quantum_ns", 0.0, 1e9, true);
     c.timing.clock_mhz = r.f("timing.clock_mhz", 0.0, 1e5, true);
     c.timing.allow_large_quantum = r.at("timing.allow_large_quantum").get<bool>();
@@ -297,18 +288,17 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.timing.stall_ns = r.f("timing.stall_ns", 0.0, 1e12, true);
     c.timing.series_bin_ns = r.f("timing.series_bin_ns", 1.0, 1e9);
     c.timing.bus_order_check = r.at("timing.bus_order_check").get<bool>();
-    c.timing.debug_stall = r.s("timing.debug_stall", {"none", "rasterizer", "bus", "rasterizer_spin"},
-                               {"none", "rasterizer", "bus", "rasterizer_spin"});
+    c.timing.debug_stall = r.s("timing.debug_stall", {"none", "rasterizer", "bus", "rasterizer_spin"});
     c.raster.tile_width = uint32_t(r.u("raster.tile_width", 1, 64));
     c.raster.tile_height = uint32_t(r.u("raster.tile_height", 1, 64));
     if (!pow2(c.raster.tile_width)) throw input_error(file, "raster.tile_width", "must be a power of two");
     if (!pow2(c.raster.tile_height)) throw input_error(file, "raster.tile_height", "must be a power of two");
     c.raster.tile_samples = uint32_t(r.u("raster.tile_samples", 0, 16));
-    c.raster.tile_split = r.s("raster.tile_split", {"time", "lens"}, {"time", "lens"});
+    c.raster.tile_split = r.s("raster.tile_split", {"time", "lens"});
     c.raster.defocus_coefficients = uint32_t(r.u("raster.defocus_coefficients", 6, 8));
     if (c.raster.defocus_coefficients != 6 && c.raster.defocus_coefficients != 8)
         throw input_error(file, "raster.defocus_coefficients", "must be 8 or 6");
-    c.raster.descriptor_origin = r.s("raster.descriptor_origin", {"screen", "grid8"}, {"screen", "grid8"});
+    c.raster.descriptor_origin = r.s("raster.descriptor_origin", {"screen", "grid8"});
     c.raster.samples_per_cycle = uint32_t(r.u("raster.samples_per_cycle", 1, 4096));
     c.raster.setup_cycles = uint32_t(r.u("raster.setup_cycles", 0, 10000));
     c.raster.fifo_depth = uint32_t(r.u("raster.fifo_depth", 1, 4096));
