@@ -182,11 +182,7 @@ CompressResult PlaneCodec::compress(const TileContext& ctx, TileSamples& in, uin
         for (uint32_t j = f; j < p; ++j)  // padding slots: zero
             for (uint32_t b = 0; b < kPlaneBits; b += 32) w.put(0, kPlaneBits - b < 32 ? kPlaneBits - b : 32);
         put_index(w, tf, ctx.n, index_bits(p + 1));
-        CompressResult r;
-        r.ok = true;
-        r.mode = uint8_t(lines);
-        r.lines = lines;
-        return r;
+        return CompressResult{true, uint8_t(lines), lines};
     }
     return fail_raw(ctx, in, out);
 }
@@ -304,11 +300,7 @@ CompressResult GpeCodec::compress(const TileContext& ctx, TileSamples& in, uint8
             for (uint32_t q = 0; q < kind_coefficients(s.kind); ++q) w.put(float_bits(s.fn.k[q]), kCoefBits);
         }
         put_index(w, tf, ctx.n, ib);
-        CompressResult r;
-        r.ok = true;
-        r.mode = uint8_t(lines);
-        r.lines = lines;
-        return r;
+        return CompressResult{true, uint8_t(lines), lines};
     }
     return fail_raw(ctx, in, out);
 }
