@@ -85,7 +85,7 @@ sc_time AtCache::accept(int id, tlm::tlm_generic_payload& gp) {
     const sc_time start = max_t(now, port_free_);
     port_free_ = start + cycle_;
     o.start = start;
-    port_wait_ps_ += uint64_t((start - now).to_seconds() * 1e12 + 0.5);
+    port_wait_ += start - now;
     const uint32_t f = o.item->slot;
     if (o.item->hit) {
         if (fill_count_[f]) {  // the frame's fill is in flight: wait for it
@@ -119,7 +119,7 @@ void AtCache::fill_done(uint32_t op) {
     Op& o = ops_[op];
     const sc_time t = sc_time_stamp() + o.item->extra;
     const uint32_t f = o.item->slot;
-    fill_ps_ += uint64_t((t - o.start).to_seconds() * 1e12 + 0.5);
+    fill_time_ += t - o.start;
     if (trace_ >= 0) TraceRecorder::active()->complete(trace_, o.item->write ? "write miss" : "read miss", o.start, t, o.job->tile);
     ready_[f] = max_t(ready_[f], t);
     respond(op, t + hit_time_);

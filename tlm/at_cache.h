@@ -50,9 +50,9 @@ public:
             uint32_t transaction_bytes);
 
     uint64_t accesses() const { return accesses_; }
-    uint64_t port_wait_ps() const { return port_wait_ps_; }      // sum of arrival -> port slot
-    uint64_t fill_merges() const { return fill_merges_; }         // hits that waited for a frame's fill
-    uint64_t fill_ps() const { return fill_ps_; }                 // sum of miss start -> fill done
+    sc_core::sc_time port_wait() const { return port_wait_; }  // sum of arrival -> port slot
+    uint64_t fill_merges() const { return fill_merges_; }       // hits that waited for a frame's fill
+    sc_core::sc_time fill_time() const { return fill_time_; }  // sum of miss start -> fill done
     uint64_t misses() const { return misses_; }
     bool idle() const { return in_flight_ == 0 && bus_q_.empty() && !bus_req_out_; }
 
@@ -91,7 +91,8 @@ private:
     AtPool<tlm::tlm_generic_payload> bus_payloads_;
     std::deque<tlm::tlm_generic_payload*> bus_q_;
     bool bus_req_out_ = false;
-    uint64_t accesses_ = 0, misses_ = 0, fill_merges_ = 0, port_wait_ps_ = 0, fill_ps_ = 0;
+    uint64_t accesses_ = 0, misses_ = 0, fill_merges_ = 0;
+    sc_core::sc_time port_wait_, fill_time_;
     uint64_t in_flight_ = 0;
     int trace_ = -1;
 };

@@ -15,7 +15,6 @@ AtOpExtension* ext_of(tlm::tlm_generic_payload& gp) {
     }
     return e;
 }
-uint64_t ps(const sc_time& t) { return uint64_t(t.to_seconds() * 1e12 + 0.5); }
 void* ext_of_item(tlm::tlm_generic_payload& gp) {
     AtItemExtension* e = gp.get_extension<AtItemExtension>();
     if (!e || !e->item) SC_REPORT_FATAL("stochz.at", "a pipeline payload without its item");
@@ -301,7 +300,7 @@ void AtHizStage::after_forward(int ctx) {
 tlm::tlm_sync_enum AtHizStage::depth_bw(tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_time&) {
     if (ph == tlm::END_REQ) {  // the depth FIFO took the tile: the test slot is free
         depth_req_out_ = false;
-        forward_wait_ps_ += ps(sc_time_stamp() - fwd_from_);
+        forward_wait_ += sc_time_stamp() - fwd_from_;
         after_forward(int(ext_of(gp)->tag));
         forward_ready();
         return tlm::TLM_ACCEPTED;
@@ -323,7 +322,7 @@ void AtHizStage::report(nlohmann::json& st) const {
     st["at.hiz.tiles"] = tiles_;
     st["at.hiz.issue_waits_for_test_slot"] = slot_waits_;
     st["at.hiz.fifo_full"] = fifo_full_;
-    st["at.hiz.forward_wait_ns"] = double(forward_wait_ps_) / 1e3;
+    st["at.hiz.forward_wait_ns"] = forward_wait_.to_seconds() * 1e9;
 }
 
 // ---------------------------------------------------------------- depth stage
@@ -494,10 +493,10 @@ void AtDepthStage::report(nlohmann::json& st) const {
     st["at.depth.tiles"] = tiles_;
     st["at.depth.interlock_waits"] = interlock_waits_;
     st["at.depth.fifo_full"] = fifo_full_;
-    st["at.units.compute_busy_ns"] = double(units_.busy_ps[int(AtResource::Compute)]) / 1e3;
-    st["at.units.compressor_busy_ns"] = double(units_.busy_ps[int(AtResource::Compressor)]) / 1e3;
-    st["at.units.decompressor_busy_ns"] = double(units_.busy_ps[int(AtResource::Decompressor)]) / 1e3;
-    st["at.units.shader_lanes_busy_ns"] = double(units_.busy_ps[int(AtResource::Lanes)]) / 1e3;
+    st["at.units.compute_busy_ns"] = units_.busy[int(AtResource::Compute)].to_seconds() * 1e9;
+    st["at.units.compressor_busy_ns"] = units_.busy[int(AtResource::Compressor)].to_seconds() * 1e9;
+    st["at.units.decompressor_busy_ns"] = units_.busy[int(AtResource::Decompressor)].to_seconds() * 1e9;
+    st["at.units.shader_lanes_busy_ns"] = units_.busy[int(AtResource::Lanes)].to_seconds() * 1e9;
 }
 
 }  // namespace stochz

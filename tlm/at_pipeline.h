@@ -49,12 +49,12 @@ namespace stochz {
 // time (calls arrive in time order: there is no temporal decoupling in AT).
 struct AtUnits {
     sc_core::sc_time free_at[5];
-    uint64_t busy_ps[5] = {};
+    sc_core::sc_time busy[5];
     sc_core::sc_time book(AtResource r, const sc_core::sc_time& now, const sc_core::sc_time& occupancy) {
         sc_core::sc_time& f = free_at[int(r)];
         const sc_core::sc_time start = max_t(now, f);
         f = start + occupancy;
-        busy_ps[int(r)] += uint64_t(occupancy.to_seconds() * 1e12 + 0.5);
+        busy[int(r)] += occupancy;
         return start;
     }
 };
@@ -173,7 +173,8 @@ private:
     std::vector<int> parked_;              // contexts at their forward point, waiting for their turn
     bool depth_req_out_ = false;           // a tile awaits the depth stage's END_REQ
     sc_core::sc_time fwd_from_;
-    uint64_t tiles_ = 0, slot_waits_ = 0, forward_wait_ps_ = 0, fifo_full_ = 0;
+    uint64_t tiles_ = 0, slot_waits_ = 0, fifo_full_ = 0;
+    sc_core::sc_time forward_wait_;
     bool slot_wait_counted_ = false;
 };
 

@@ -53,13 +53,13 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
     const sc_time now = sc_time_stamp();
     // AT: this runs in the rasterizer's own thread, at the triangle's start;
     // time passes by waits (below), the setup is one of a ring (at_setups_).
-    TriangleSetup& setup_ = at_mode_ ? at_setups_[size_t(at_triangles_ % at_setups_.size())] : this->setup_;
+    TriangleSetup& setup = at_mode_ ? at_setups_[size_t(at_triangles_ % at_setups_.size())] : setup_;
     const sc_time accepted = at_mode_ ? txn.at_accepted : timed_ ? pipe_.accept(now + delay) : now;
     sc_time t = at_mode_ ? now + setup_time_ : timed_ ? pipe_.issue(accepted, out_free_) + setup_time_ : now;
     const sc_time started = t - setup_time_;
     ++in_;
     bool sent_any = false;
-    SetupResult res = setup_triangle(txn.tri, geo_, format_, setup_, &globals_, defocus6_);
+    SetupResult res = setup_triangle(txn.tri, geo_, format_, setup, &globals_, defocus6_);
     if (res != SetupResult::Ok) {
         switch (res) {
             case SetupResult::Culled: ++culled_; break;
@@ -68,29 +68,29 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
             default: break;
         }
     } else {
-        ++by_kind_[setup_.stochastic ? int(setup_.fn.kind) : 0];
+        ++by_kind_[setup.stochastic ? int(setup.fn.kind) : 0];
         bool any = false;
-        const int tx0 = setup_.px0 / geo_.tile_w, tx1 = setup_.px1 / geo_.tile_w;
-        const int ty0 = setup_.py0 / geo_.tile_h, ty1 = setup_.py1 / geo_.tile_h;
+        const int tx0 = setup.px0 / geo_.tile_w, tx1 = setup.px1 / geo_.tile_w;
+        const int ty0 = setup.py0 / geo_.tile_h, ty1 = setup.py1 / geo_.tile_h;
         for (int ty = ty0; ty <= ty1; ++ty)
             for (int tx = tx0; tx <= tx1; ++tx)
             for (int g = 0; g < geo_.groups(); ++g) {
                 ++tiles_visited_;
                 if (timed_) {
                     // Coverage tests of the bbox part inside this tile.
-                    int w = std::min(setup_.px1, (tx + 1) * geo_.tile_w - 1) - std::max(setup_.px0, tx * geo_.tile_w) + 1;
-                    int h = std::min(setup_.py1, (ty + 1) * geo_.tile_h - 1) - std::max(setup_.py0, ty * geo_.tile_h) + 1;
+                    int w = std::min(setup.px1, (tx + 1) * geo_.tile_w - 1) - std::max(setup.px0, tx * geo_.tile_w) + 1;
+                    int h = std::min(setup.py1, (ty + 1) * geo_.tile_h - 1) - std::max(setup.py0, ty * geo_.tile_h) + 1;
                     uint64_t tests = uint64_t(w) * h * geo_.n();
                     t += cycles(double((tests + samples_per_cycle_ - 1) / samples_per_cycle_), clock_mhz_);
                 }
-                bool hit = rasterize_tile(setup_, pattern_, geo_, format_, tx, ty, cov_, g);
+                bool hit = rasterize_tile(setup, pattern_, geo_, format_, tx, ty, cov_, g);
                 coverage_tests_ += uint64_t(cov_.tested);
                 if (!hit) continue;
                 any = true;
                 ++tiles_out_;
                 samples_covered_ += uint64_t(cov_.covered);
                 TileTxn tile;
-                tile.setup = &setup_;
+                tile.setup = &setup;
                 tile.cov = &cov_;
                 tile.tile_index = uint32_t(geo_.tile_index(tx, ty, g));
                 tile.triangle_id = txn.id;

@@ -305,9 +305,10 @@ struct Top : sc_module {
             flat[p + ".accesses"] = at_cache[i]->accesses();
             flat[p + ".folded_into_outer_access"] = at_rec->folded[i];
             flat[p + ".misses"] = at_cache[i]->misses();
-            flat[p + ".port_wait_ns"] = double(at_cache[i]->port_wait_ps()) / 1e3;
+            flat[p + ".port_wait_ns"] = at_cache[i]->port_wait().to_seconds() * 1e9;
             flat[p + ".hits_waiting_for_fill"] = at_cache[i]->fill_merges();
-            flat[p + ".mean_fill_ns"] = at_cache[i]->misses() ? double(at_cache[i]->fill_ps()) / 1e3 / double(at_cache[i]->misses()) : 0.0;
+            flat[p + ".mean_fill_ns"] =
+                at_cache[i]->misses() ? at_cache[i]->fill_time().to_seconds() * 1e9 / double(at_cache[i]->misses()) : 0.0;
         }
     }
 

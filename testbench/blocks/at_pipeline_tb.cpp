@@ -239,10 +239,10 @@ TEST(AtPipelineTb, SingleHitComputeWrite) {
     EXPECT_EQ(b->port_tap.at(j.items[wr], tlm::BEGIN_RESP), t0 + kHit + ns(3) + kHit);
     EXPECT_EQ(t.done, ns(17));
     EXPECT_EQ(b->units.free_at[int(AtResource::Compute)], ns(15));
-    EXPECT_EQ(b->units.busy_ps[int(AtResource::Compute)], 3000u);
+    EXPECT_EQ(b->units.busy[int(AtResource::Compute)], ns(3));
     EXPECT_EQ(b->depth().accesses(), 2u);
     EXPECT_EQ(b->depth().misses(), 0u);
-    EXPECT_EQ(b->depth().port_wait_ps(), 0u);
+    EXPECT_EQ(b->depth().port_wait(), SC_ZERO_TIME);
     EXPECT_TRUE(b->bus_tap.log.empty()) << "hits never reach the bus";
 }
 
@@ -269,7 +269,7 @@ TEST(AtPipelineTb, MissWithDirtyVictim) {
     EXPECT_EQ(b->port_tap.at(j.items[m], tlm::BEGIN_RESP), ns(114) + kHit);
     EXPECT_EQ(b->tile(0).done, ns(116));
     EXPECT_EQ(b->depth().misses(), 1u);
-    EXPECT_EQ(b->depth().fill_ps(), 104000u) << "miss start 10 -> fill done 114";
+    EXPECT_EQ(b->depth().fill_time(), ns(104)) << "miss start 10 -> fill done 114";
     EXPECT_EQ(b->bus.granted(), 2u);
     EXPECT_TRUE(b->depth().idle());
 }
@@ -292,7 +292,7 @@ TEST(AtPipelineTb, ParallelHitsSerialiseAtThePort) {
     EXPECT_EQ(pt.at(j.items[a], tlm::BEGIN_RESP), ns(12));
     EXPECT_EQ(pt.at(j.items[c], tlm::BEGIN_RESP), ns(13));
     EXPECT_EQ(b->tile(0).done, ns(13));
-    EXPECT_EQ(b->depth().port_wait_ps(), 1000u);
+    EXPECT_EQ(b->depth().port_wait(), ns(1));
 }
 
 // 4. MSHR merge. Job A (tile 0, t0): read miss on slot 5 (fill F only):
@@ -428,7 +428,7 @@ TEST(AtPipelineTb, ComputeInIssueOrder) {
     EXPECT_EQ(b->tile(0).done, ns(119));
     EXPECT_EQ(b->tile(1).done, ns(122));
     EXPECT_EQ(b->units.free_at[int(AtResource::Compute)], ns(120));
-    EXPECT_EQ(b->units.busy_ps[int(AtResource::Compute)], 6000u);
+    EXPECT_EQ(b->units.busy[int(AtResource::Compute)], ns(6));
 }
 
 // 8b. A job without a Compute barrier passes its turn when it ends: A (older,
