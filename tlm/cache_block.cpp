@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "tlm/line_access.h"
+#include "tlm/record.h"
 #include "tlm/trace.h"
 
 #include "rtl_models/codec.h"
@@ -45,10 +46,13 @@ sc_time CacheBlock::write_back(uint64_t addr, uint8_t* data, const sc_time& at) 
     sc_time done;
     if (evict_hook_ && evict_hook_(addr, data, at, done)) {
         ++hooked_;
+        if (FrameRecorder* fr = FrameRecorder::active()) fr->cache(this, rec::CacheKind::WriteBackByCodec, addr, at, done);  // --record
         return done;
     }
     ++writebacks_;
-    return memory_access(tlm::TLM_WRITE_COMMAND, addr, data, at);
+    done = memory_access(tlm::TLM_WRITE_COMMAND, addr, data, at);
+    if (FrameRecorder* fr = FrameRecorder::active()) fr->cache(this, rec::CacheKind::WriteBack, addr, at, done);  // --record
+    return done;
 }
 
 bool CacheBlock::peek(uint64_t addr, uint8_t* sector) const {
@@ -58,11 +62,12 @@ bool CacheBlock::peek(uint64_t addr, uint8_t* sector) const {
     return true;
 }
 
-void CacheBlock::drop(uint64_t addr) {
+void CacheBlock::drop(uint64_t addr, const sc_time& at) {
     CacheModel::Slot slot;
     if (!model_.find(addr, slot)) return;
     model_.invalidate(slot);
     ++dropped_;
+    if (FrameRecorder* fr = FrameRecorder::active()) fr->cache(this, rec::CacheKind::Drop, model_.line_addr(addr), at, at);  // --record
 }
 
 void CacheBlock::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
@@ -81,6 +86,8 @@ void CacheBlock::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) 
     if (hit) {
         ++hits_;
         const sc_time ready = ready_[model_.slot_index(slot)];
+        if (FrameRecorder* fr = FrameRecorder::active())  // --record
+            fr->cache(this, rec::CacheKind::Hit, model_.line_addr(addr), t, max_t(t, ready) + hit_time_, gp.is_write());
         if (timed_ && ready > t) {  // the line's fill is still in flight: wait for it (an MSHR merge)
             ++hits_on_fill_;
             t = ready;
@@ -93,6 +100,7 @@ void CacheBlock::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) 
         sc_time wb_done = t;
         if (v.valid) {
             ++evictions_;
+            if (FrameRecorder* fr = FrameRecorder::active()) fr->cache(this, rec::CacheKind::Evict, v.addr, t, t, gp.is_write(), v.dirty);  // --record
             // Posted write-back; the fill waits only for the bus slot ordering.
             if (v.dirty) wb_done = write_back(v.addr, model_.data(slot), t);
             if (evict_listener_) evict_listener_(v.addr, model_.line_bytes(), t);
@@ -102,6 +110,9 @@ void CacheBlock::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) 
             t = memory_access(tlm::TLM_READ_COMMAND, model_.line_addr(addr), model_.data(slot), t);
         (void)wb_done;
         model_.fill(slot, addr, false);
+        if (FrameRecorder* fr = FrameRecorder::active())  // --record
+            fr->cache(this, gp.is_read() || model_.line_bytes() > kLineBytes ? rec::CacheKind::Fill : rec::CacheKind::Alloc,
+                      model_.line_addr(addr), miss_start, t, gp.is_write());
         ready_[model_.slot_index(slot)] = t;
         if (trace_ >= 0) TraceRecorder::active()->complete(trace_, gp.is_read() ? "read miss" : "write miss", miss_start, t, addr);
     }

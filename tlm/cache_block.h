@@ -71,8 +71,9 @@ public:
     void set_evict_listener(EvictListener l) { evict_listener_ = std::move(l); }
     // The 64-byte sector at addr if cached (no time, no replacement change).
     bool peek(uint64_t addr, uint8_t* sector) const;
-    // Discards the line holding addr without writing it back (its data is dead).
-    void drop(uint64_t addr);
+    // Discards the line holding addr without writing it back (its data is dead;
+    // `at`: when, for --record).
+    void drop(uint64_t addr, const sc_time& at = SC_ZERO_TIME);
     // A whole line straight to the next level at `at` (for an eviction hook).
     sc_time write_to_memory(uint64_t addr, uint8_t* data, const sc_time& at) {
         return memory_access(tlm::TLM_WRITE_COMMAND, addr, data, at);

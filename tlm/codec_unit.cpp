@@ -7,6 +7,7 @@
 #include "tlm/cache_block.h"
 #include "tlm/line_access.h"
 #include "tlm/at_job.h"
+#include "tlm/record.h"
 #include "tlm/trace.h"
 
 namespace stochz {
@@ -190,7 +191,9 @@ sc_time CodecUnit::load(uint32_t tile, const TileHeader& h, Tile& t, const sc_ti
     t.refs_valid = s.refs_valid;
     t.ref_lo = s.ref_lo;
     t.ref_hi = s.ref_hi;
-    return book(decompress_port_, ready, d_int_, d_lat_, "decompress", tile);
+    const sc_time done = book(decompress_port_, ready, d_int_, d_lat_, "decompress", tile);
+    if (FrameRecorder* fr = FrameRecorder::active()) fr->codec(rec::CodecKind::Decompress, tile, ready, done, h, h, true);  // --record
+    return done;
 }
 
 sc_time CodecUnit::store(uint32_t tile, const TileHeader& old, Tile& t, const RefHint* hint, const sc_time& at,
@@ -222,13 +225,14 @@ sc_time CodecUnit::store(uint32_t tile, const TileHeader& old, Tile& t, const Re
     if (pre_cache() && depth_cache_) {
         const uint32_t had = old.clear ? 0 : old.mode == kCodecModeRaw ? raw_lines : old.lines;
         for (uint32_t l = r.lines; l < had; ++l) {
-            depth_cache_->drop(base + l * kLineBytes);
+            depth_cache_->drop(base + l * kLineBytes, done);
             ++stale_lines_dropped_;
         }
     }
     now.clear = false;
     now.mode = r.ok ? r.mode : uint8_t(kCodecModeRaw);
     now.lines = r.ok ? uint8_t(r.lines) : uint8_t(0);
+    if (FrameRecorder* fr = FrameRecorder::active()) fr->codec(rec::CodecKind::Compress, tile, at, done, old, now, r.ok);  // --record
     return done;
 }
 
@@ -397,6 +401,7 @@ bool CodecUnit::on_depth_evict(uint64_t addr, const sc_time& at, sc_time& done) 
     if (!r.ok) {
         ++compress_failures_;
         ++evict_failed_;
+        if (FrameRecorder* fr = FrameRecorder::active()) fr->codec(rec::CodecKind::CompressOnEviction, tile, at, ready, h, h, false);  // --record
         return false;
     }
     ++compress_ok_;
@@ -405,12 +410,13 @@ bool CodecUnit::on_depth_evict(uint64_t addr, const sc_time& at, sc_time& done) 
     for (uint32_t l = 0; l < r.lines; ++l)
         done = max_t(done, depth_cache_->write_to_memory(base + l * kLineBytes, &hybrid_lines_[l * kLineBytes], ready));
     lines_out_ += r.lines;
-    for (uint32_t l = 0; l < raw_lines; ++l) depth_cache_->drop(base + l * kLineBytes);
+    for (uint32_t l = 0; l < raw_lines; ++l) depth_cache_->drop(base + l * kLineBytes, done);
     TileHeader nh;
     nh.clear = false;
     nh.mode = r.mode;
     nh.lines = uint8_t(r.lines);
     done = max_t(done, header_write(tile, nh, ready));
+    if (FrameRecorder* fr = FrameRecorder::active()) fr->codec(rec::CodecKind::CompressOnEviction, tile, at, done, h, nh, true);  // --record
     return true;
 }
 

@@ -9,6 +9,7 @@
 #include "tlm/at_pipeline.h"
 #include "tlm/codec_unit.h"
 #include "tlm/line_access.h"
+#include "tlm/record.h"
 #include "tlm/trace.h"
 
 namespace stochz {
@@ -134,6 +135,7 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
     }
 
     if (fns_ || post_fn_codec_) std::memcpy(before_.data(), words_.data(), size_t(n) * 4);
+    if (FrameRecorder* fr = FrameRecorder::active()) fr->depth_words_before(words_.data(), n);  // --record
     DepthTestResult r = depth_test_tile(s, cov, pattern_, geo_, format_, skip_compare, words_.data(),
                                         t.shaded_words);  // fragment shader: depth output
     tested_ += r.tested;
@@ -236,6 +238,8 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
     }
     if (codec_) codec_->end_tile();
     if (feedback_ && r.written) send_feedback(t, header_was_clear || compressed || via_codec, touched, done, now);
+    if (FrameRecorder* fr = FrameRecorder::active())  // --record
+        fr->depth_tile(t, r, old_header, header, issue, done, need_read, header_was_clear || compressed, via_codec, words_.data());
     if (timed_) {
         scoreboard_[t.tile_index] = done;
         pipe_.retire(done);
@@ -292,6 +296,7 @@ void DepthUnit::send_feedback(const TileTxn& t, bool whole, const uint8_t* held,
         return;
     }
     sc_time d = timed_ ? done + feedback_latency_ - now : SC_ZERO_TIME;
+    if (FrameRecorder* fr = FrameRecorder::active()) fr->feedback_sent(fb.msg, done, now + d);  // --record
     feedback_out.send(fb, d);
 }
 
@@ -326,6 +331,7 @@ void DepthUnit::on_depth_evict(uint64_t line_addr, uint32_t line_bytes, const sc
         // A line may leave while the tile's last update is still in flight
         // (tiles overlap): the bounds exist once that update is done.
         sc_time d = timed_ ? max_t(at, u.done) + feedback_latency_ - now : SC_ZERO_TIME;
+        if (FrameRecorder* fr = FrameRecorder::active()) fr->feedback_sent(fb.msg, max_t(at, u.done), now + d);  // --record
         feedback_out.send(fb, d);
         ++feedback_sent_;
     }

@@ -7,6 +7,7 @@
 #include "rtl_models/codec.h"
 #include "tlm/line_access.h"
 #include "tlm/at_pipeline.h"
+#include "tlm/record.h"
 #include "tlm/trace.h"
 
 namespace stochz {
@@ -85,6 +86,7 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
     const sc_time accepted = timed_ ? pipe_.accept(arrival) : now;
     sc_time at = timed_ ? pipe_.issue(accepted) : now;
     const sc_time started = at;
+    if (FrameRecorder* fr = FrameRecorder::active()) fr->hiz_begin(t, started);  // --record
     const uint64_t seen = tested_++;  // tiles that passed HiZ before this one
     CoarseDecision dec = CoarseDecision::Ambiguous;
     if (feedback_ && (!instant_ || delay_tiles_)) drain_feedback(at, seen);
@@ -128,6 +130,7 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
     else if (rec) rec->barrier(AtResource::None, latency_);
     dec = legal_decision(rules_of(t), dec);  // fragment shader: no cull with side effects / depth output
     t.decision = dec;
+    if (FrameRecorder* fr = FrameRecorder::active()) fr->hiz_end(dec, at);  // --record
     if (trace_ >= 0) TraceRecorder::active()->complete(trace_, decision_name(dec), started, at, t.tile_index);
     if (log_) log_->push_back({t.triangle_id, t.tile_index, dec});
     switch (dec) {
@@ -296,6 +299,8 @@ void HizUnit::tzslice_after(const TileTxn& t, const sc_time& at) {
     if (!t.setup->state.depth_write) return;
     read_tile_keys(t, oracle_words_);
     sc_time a = at;
+    FrameRecorder* fr = FrameRecorder::active();                                                 // --record
+    if (fr) fr->feedback_apply_begin(FeedbackMessage{t.tile_index, 0, 0, t.triangle_id}, a);  // --record
     TzSliceEntry e = tz_read(t.tile_index, a);
     TzSliceEntry u = e;
     tzslice_feedback(tz_layout_, u, oracle_words_.data());
@@ -304,6 +309,7 @@ void HizUnit::tzslice_after(const TileTxn& t, const sc_time& at) {
         ++tz_feedback_tightened_;
         tz_write(t.tile_index, u, a);
     }
+    if (fr) fr->feedback_apply_end(rec::FeedbackKind::TzSliceExact);  // --record
 }
 
 // Order keys of the tile's stored samples now (debug view of the depth buffer).
@@ -376,8 +382,31 @@ void HizUnit::fast_clear(uint8_t* m) const {
     }
 }
 
-CoarseEntry HizUnit::coarse_interval(const uint8_t* m, uint32_t tile) const {
-    const uint8_t* p = m + map_.hiz_addr(tile);
+CoarseEntry HizUnit::coarse_interval(const uint8_t* m, uint32_t tile) const { return coarse_interval_at(m + map_.hiz_addr(tile)); }
+
+CoarseEntry HizUnit::coarse_bounds_now(uint32_t tile) {
+    const uint64_t a = map_.hiz_addr(tile), first = a - a % kLineBytes;
+    std::vector<uint8_t> buf(size_t((a + map_.hiz_bytes - first + kLineBytes - 1) / kLineBytes * kLineBytes));
+    tlm::tlm_generic_payload gp;
+    for (size_t off = 0; off < buf.size(); off += kLineBytes) {
+        prepare_line(gp, tlm::TLM_READ_COMMAND, first + off, buf.data() + off);
+        to_cache->transport_dbg(gp);
+    }
+    if (!packed_ || !resident_) return coarse_interval_at(buf.data() + (a - first));
+    // PACKED ZMASK: a line the cache holds has its plain entries in the shadow.
+    CoarseEntry u{UINT32_MAX, 0};
+    for (uint32_t k = 0; k < samples_per_tile_ / uint32_t(zn_); ++k) {
+        const uint64_t s = sub_addr(tile, k);
+        const CoarseEntry e = (resident_(s - s % kLineBytes) ? shadow_[(s - map_.hiz_base) / kPackedTileBytes]
+                                                            : packed_decode(format_, buf.data() + (s - first)))
+                                  .tile_interval();
+        u.zmin_key = std::min(u.zmin_key, e.zmin_key);
+        u.zmax_key = std::max(u.zmax_key, e.zmax_key);
+    }
+    return u;
+}
+
+CoarseEntry HizUnit::coarse_interval_at(const uint8_t* p) const {
     if (tz_) return tzslice_interval(tzslice_load(tz_layout_, p));
     if (zmask_) {
         CoarseEntry u{UINT32_MAX, 0};
@@ -469,8 +498,14 @@ void HizUnit::observe_feedback(const FeedbackMessage& m, const sc_time& at) {
 }
 
 void HizUnit::apply_feedback(const FeedbackMessage& m, sc_time& at) {
+    FrameRecorder* fr = FrameRecorder::active();  // --record
+    if (fr) fr->feedback_apply_begin(m, at);      // --record
     observe_feedback(m, at);
-    if (m.triangle_id + 1 < last_raise_[m.tile_index]) { ++feedback_stale_; return; }
+    if (m.triangle_id + 1 < last_raise_[m.tile_index]) {
+        ++feedback_stale_;
+        if (fr) fr->feedback_apply_end(rec::FeedbackKind::Stale);  // --record
+        return;
+    }
     // Since that triangle, writes only lowered depths: the tile's true zmax is
     // at most the message's. zmin is left alone (it only ever moves down).
     uint64_t a = map_.hiz_addr(m.tile_index), line = a - a % kLineBytes;
@@ -487,6 +522,7 @@ void HizUnit::apply_feedback(const FeedbackMessage& m, sc_time& at) {
         line_access(tlm::TLM_WRITE_COMMAND, line, buf, t);
     }
     if (timed_ && !instant_) at = max_t(at, t);  // the port was busy with it
+    if (fr) fr->feedback_apply_end(rec::FeedbackKind::Applied);  // --record
     if (at_) AtRecorder::active()->barrier();
 }
 

@@ -100,6 +100,9 @@ public:
     // Interval bounding every sample of `tile` according to its coarse
     // entries in memory (the union over ZMASK / PACKED tiles and slices).
     CoarseEntry coarse_interval(const uint8_t* memory, uint32_t tile) const;
+    // --record: the same interval as HiZ sees the entries now, through its
+    // cache (debug access: no time, no replacement change).
+    CoarseEntry coarse_bounds_now(uint32_t tile);
     // Per depth tile: the coarse zmax key (coarse_interval) and the number of
     // tiles culled there, for a coarse-error map (read memory after the flush).
     struct TileCoarseStat { uint32_t zmax_key, culled; };
@@ -120,6 +123,7 @@ public:
 
 private:
     void on_tile(TileTxn& t, sc_time& delay);
+    CoarseEntry coarse_interval_at(const uint8_t* entry) const;  // the entries of one tile at `entry`
     AtHizStage* at_ = nullptr;
     void on_feedback(FeedbackTxn& f, sc_time& delay);
     sc_time line_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at);

@@ -6,6 +6,7 @@
 
 #include "tlm/activity.h"
 #include "tlm/at_job.h"
+#include "tlm/record.h"
 #include "tlm/trace.h"
 #include "tlm/watchdog.h"
 
@@ -137,6 +138,7 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
     delay = start + slot_ - now;
     to_memory->b_transport(gp, delay);
     timing_.latency(s, false, (sc_time_stamp() + delay - arrival).to_seconds() * 1e9);
+    if (FrameRecorder* fr = FrameRecorder::active()) fr->bus(gp.get_address(), false, transaction_bytes_, arrival, start, now + delay);  // --record
 }
 
 void MemoryBus::place_writes(uint64_t upto, const sc_time& now) {
@@ -150,6 +152,7 @@ void MemoryBus::place_writes(uint64_t upto, const sc_time& now) {
         // arrival (every interval it could overlap is still there).
         const sc_time start = place(w.addr, true, a, a < now ? a : now);
         timing_.latency(map_.stream_of(w.addr), true, (start + slot_ - a).to_seconds() * 1e9);
+        if (FrameRecorder* fr = FrameRecorder::active()) fr->bus(w.addr, true, transaction_bytes_, a, start, start + slot_);  // --record
         if (write_timing_) write_timing_(w.addr, start + slot_);
     }
 }

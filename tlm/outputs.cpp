@@ -13,6 +13,7 @@
 #include "rtl_models/errors.h"
 #include "rtl_models/frontend_core.h"
 #include "rtl_models/sample_pattern.h"
+#include "tlm/record.h"
 
 namespace stochz {
 
@@ -275,6 +276,15 @@ void write_outputs(const OutputOptions& o, const Scene& scene, const Config& cfg
             write_file(staging / "samples.bin", s.data(), s.size() * 4);
         }
         if (o.trace) write_text(staging / "trace.json", r.trace_json);
+        if (r.record) {  // --record: the finished event log (tlm/record.h)
+            std::error_code ec;
+            fs::rename(r.record->path(), staging / "record.bin", ec);
+            if (ec) {  // another file system
+                fs::copy_file(r.record->path(), staging / "record.bin", fs::copy_options::overwrite_existing);
+                fs::remove(r.record->path());
+            }
+            r.record->commit();
+        }
         // Move into place: only files this run wrote are replaced.
         fs::create_directories(out);
         for (auto& e : fs::directory_iterator(staging)) {

@@ -23,6 +23,7 @@
 #include "tlm/memory.h"
 #include "tlm/rasterizer.h"
 #include "tlm/activity.h"
+#include "tlm/record.h"
 #include "tlm/trace.h"
 #include "tlm/watchdog.h"
 
@@ -204,6 +205,7 @@ struct Top : sc_module {
         frontend.on_frame_end = [this](const sc_time& at) {
             sc_time t = max_t(at, max_t(depth_unit.last_retire(), max_t(hiz.last_retire(), raster.last_retire())));
             t = max_t(t, shader.last_retire());  // fragment shader
+            if (FrameRecorder* fr = FrameRecorder::active()) fr->frame_end();  // --record: the flush is no tile's
             sc_time end = depth_cache.flush(t);
             end = max_t(end, hiz_cache.flush(t));
             end = max_t(end, tile_table_cache.flush(t));
@@ -344,6 +346,38 @@ struct Top : sc_module {
     }
 };
 
+// What the event log needs to be read on its own (docs/RECORD.md, "frame").
+nlohmann::json record_meta(const Scene& scene, const Config& cfg, const nlohmann::json& resolved, Top& top,
+                           const FrameResult& r) {
+    const TileGeometry& g = top.geo;
+    nlohmann::json caches = nlohmann::json::array();
+    const std::pair<const char*, CacheBlock*> cs[3] = {
+        {"depth", &top.depth_cache}, {"hiz", &top.hiz_cache}, {"tile_table", &top.tile_table_cache}};
+    for (const auto& c : cs)
+        caches.push_back({{"name", c.first}, {"line_bytes", c.second->model().line_bytes()},
+                          {"sets", c.second->model().sets()}, {"ways", c.second->model().ways()}});
+    std::vector<int> members(g.members, g.members + g.spp);
+    return {{"scene", scene.name},
+            {"width", g.width},
+            {"height", g.height},
+            {"spp", g.spp},
+            {"tile", {{"width", g.tile_w}, {"height", g.tile_h}, {"samples_per_pixel", g.n()}, {"groups", g.groups()},
+                      {"tiles_x", g.tiles_x()}, {"tiles_y", g.tiles_y()}, {"tile_count", g.tile_count()},
+                      {"samples_per_tile", g.samples_per_tile()}, {"bytes", g.tile_bytes()}, {"members", members}}},
+            {"memory_map", {{"depth_base", top.map.depth_base}, {"hiz_base", top.map.hiz_base},
+                            {"tile_table_base", top.map.tile_table_base}, {"end", top.map.end},
+                            {"hiz_bytes_per_tile", top.map.hiz_bytes}, {"header_bytes", 4}}},
+            {"caches", caches},
+            {"transaction_bytes", cfg.memory.transaction_bytes},
+            {"depth_format", format_name(cfg.depth.format)},
+            {"clear_word", clear_word(cfg.depth.format)},
+            {"codec", {{"name", cfg.codec.name}, {"placement", top.codec.placement()}, {"mode_names", r.mode_names}}},
+            {"hiz_algorithm", cfg.hiz.algorithm},
+            {"frame_end", top.frontend.frame_end().value()},
+            {"hash", r.hash},
+            {"config", resolved}};
+}
+
 }  // namespace
 
 FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::json& resolved, const RunOptions& opt) {
@@ -364,6 +398,15 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     r.spp = geo.spp;
     auto top = std::make_unique<Top>("stochz", scene, cfg, geo);
     AtRecorder::set_active(top->at_rec.get());
+    std::shared_ptr<FrameRecorder> record;  // --record (tlm/record.h)
+    if (!opt.record_path.empty()) {
+        record = std::make_shared<FrameRecorder>(opt.record_path, top->map, uint32_t(geo.samples_per_tile()));
+        record->add_cache(&top->depth_cache, 0);
+        record->add_cache(&top->hiz_cache, 1);
+        record->add_cache(&top->tile_table_cache, 2);
+        record->set_coarse_reader([t = top.get()](uint32_t tile) { return t->hiz.coarse_bounds_now(tile); });
+    }
+    FrameRecorder::set_active(record.get());
     if (opt.keep_triangles) top->frontend.keep_triangles(&r.triangles);
     if (opt.record_decisions) top->hiz.record_decisions(&r.decisions);
     top->frontend.set_progress(opt.progress);
@@ -374,6 +417,7 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     TraceRecorder::set_active(nullptr);
     Activity::set_active(nullptr);
     AtRecorder::set_active(nullptr);
+    FrameRecorder::set_active(nullptr);
     if (top->watchdog.tripped() || !top->frontend.finished()) {
         std::string m = top->watchdog.tripped() ? top->watchdog.message()
                                                 : std::string("stall: the kernel ran out of events at ") +
@@ -439,6 +483,11 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     Fnv1a64 h;
     h.update(r.depth.data(), r.depth.size() * 4);
     r.hash = h.hex();
+    if (record) {
+        record->final_state(r.tile_modes, r.tile_stored_bytes, r.coarse);
+        record->write_footer(record_meta(scene, cfg, resolved, *top, r));
+        r.record = record;
+    }
 
     nlohmann::json flat;
     flat["schema"] = 1;

@@ -14,6 +14,7 @@
 // SystemC elaborates once a process: call run_frame at most once. A frame
 // that stops making progress throws StallError (tlm/watchdog.h).
 #pragma once
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -32,7 +33,10 @@ struct RunOptions {
     bool progress = false;
     size_t trace_max_events = 0;  // > 0: record the transaction timeline (--trace perfetto)
     size_t vcd_max_events = 0;    // > 0: record signal changes for trace.vcd (--trace vcd)
+    std::string record_path;      // not empty: the event log is written there (--record; tlm/record.h)
 };
+
+class FrameRecorder;
 
 struct FrameResult {
     int width = 0, height = 0, spp = 0;
@@ -51,6 +55,7 @@ struct FrameResult {
     std::string hash;
     std::string trace_json;                     // with RunOptions::trace_max_events
     std::string vcd;                            // with RunOptions::vcd_max_events
+    std::shared_ptr<FrameRecorder> record;      // with RunOptions::record_path: the finished log
 };
 
 // The tile layout of a frame: size, tiles, sample groups (with the pattern's strata).
