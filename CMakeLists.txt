@@ -40,6 +40,16 @@ target_compile_definitions(stochz_tlm PUBLIC SC_INCLUDE_DYNAMIC_PROCESSES
                            STOCHZ_VERSION="${PROJECT_VERSION}")
 target_link_libraries(stochz_tlm PUBLIC stochz_rtl PkgConfig::SYSTEMC)
 
+# viewer/: the page `stochz view` writes (plain JS and canvas), embedded in the binary.
+set(STOCHZ_VIEWER_ASSETS ${CMAKE_SOURCE_DIR}/viewer/index.html ${CMAKE_SOURCE_DIR}/viewer/viewer.js
+                         ${CMAKE_SOURCE_DIR}/viewer/viewer.css)
+add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/viewer_assets.cpp
+                   COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_SOURCE_DIR}/viewer -DOUT=${CMAKE_BINARY_DIR}/viewer_assets.cpp
+                           -P ${CMAKE_SOURCE_DIR}/viewer/embed.cmake
+                   DEPENDS ${STOCHZ_VIEWER_ASSETS} ${CMAKE_SOURCE_DIR}/viewer/embed.cmake
+                   COMMENT "Embedding the viewer (viewer/)" VERBATIM)
+target_sources(stochz_tlm PRIVATE ${CMAKE_BINARY_DIR}/viewer_assets.cpp)
+
 add_executable(stochz tlm/main.cpp)
 target_link_libraries(stochz PRIVATE stochz_tlm)
 

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <stdexcept>
 #include <iostream>
 #include <string>
@@ -16,6 +17,7 @@
 #include "tlm/outputs.h"
 #include "tlm/bench.h"
 #include "tlm/system.h"
+#include "tlm/view.h"
 #include "tlm/watchdog.h"
 
 namespace stochz {
@@ -25,7 +27,8 @@ namespace {
 const char* kUsage =
     "usage:\n"
     "  stochz run   [--scene FILE] [--config FILE] [--preset NAME] [--set key.path=value ...]\n"
-    "               [--out DIR] [--trace vcd|perfetto] [--images] [--dump triangles,samples] [--quiet]\n"
+    "               [--out DIR] [--trace vcd|perfetto] [--images] [--dump triangles,samples] [--record] [--quiet]\n"
+    "  stochz view  OUTDIR [--compare OUTDIR2] [--serve] [--port N]\n"
     "  stochz bench [--scene FILE] [--quanta 10,100,1000,10000] [--out DIR] [--config FILE] [--preset NAME]\n"
     "               [--set key.path=value ...]\n"
     "  stochz presets\n"
@@ -36,6 +39,9 @@ struct Args {
     std::string cmd, scene, config, preset, out = "out", trace, quanta;
     std::vector<std::string> sets;
     bool images = false, quiet = false, dump_triangles = false, dump_samples = false;
+    bool record = false;                      // run --record
+    std::string view_dir, compare, port;      // view OUTDIR [--compare OUTDIR2] [--serve] [--port N]
+    bool serve = false;
 };
 
 Args parse_args(int argc, char** argv) {
@@ -56,6 +62,11 @@ Args parse_args(int argc, char** argv) {
         else if (k == "--trace") a.trace = value();
         else if (k == "--quanta" && a.cmd == "bench") a.quanta = value();
         else if (k == "--images") a.images = true;
+        else if (k == "--record" && a.cmd == "run") a.record = true;
+        else if (k == "--compare" && a.cmd == "view") a.compare = value();
+        else if (k == "--serve" && a.cmd == "view") a.serve = true;
+        else if (k == "--port" && a.cmd == "view") a.port = value();
+        else if (a.cmd == "view" && !k.empty() && k[0] != '-' && a.view_dir.empty()) a.view_dir = k;
         else if (k == "--quiet") a.quiet = true;
         else if (k == "--dump") {
             std::string v = value();
@@ -119,9 +130,24 @@ Inputs load_inputs(const Args& a) {
         if (in.cfg.timing.mode == "functional")
             throw input_error("command line", "--trace", "a functional run has no simulated time to trace (use timing.mode=lt)");
     }
+    if (a.record && in.cfg.timing.mode == "functional")
+        throw input_error("command line", "--record", "a functional run has no simulated time to record (use timing.mode=lt)");
+    if (a.record && in.cfg.timing.mode == "at")
+        throw input_error("command line", "--record", "timing.mode=at is not recorded yet (use timing.mode=lt, the default)");
     in.scene = a.scene.empty() ? default_scene() : load_scene_file(a.scene);
     in.scene = resolve_scene_size(in.scene, in.cfg);
     return in;
+}
+
+// The log is written while the frame runs, beside nothing in --out: a failed
+// run leaves no partial output (write_outputs moves it into place).
+std::string record_temp_path(const std::string& out) {
+    std::error_code ec;
+    std::filesystem::path dir = std::filesystem::temp_directory_path(ec);
+    if (ec) dir = ".";
+    std::string name = std::filesystem::path(out).filename().string();
+    if (name.empty() || name == "." || name == "..") name = "out";
+    return (dir / ("stochz-record-" + name + "-" + std::to_string(::getpid()) + ".bin")).string();
 }
 
 int cmd_run(const Args& a) {
@@ -131,6 +157,7 @@ int cmd_run(const Args& a) {
     opt.progress = !a.quiet && ::isatty(2);
     if (a.trace == "perfetto") opt.trace_max_events = 2000000;
     if (a.trace == "vcd") opt.vcd_max_events = 8000000;
+    if (a.record) opt.record_path = record_temp_path(a.out);
     FrameResult r = run_frame(in.scene, in.cfg, in.resolved, opt);
     OutputOptions o;
     o.dir = a.out;
@@ -145,6 +172,24 @@ int cmd_run(const Args& a) {
             throw std::runtime_error("cannot write " + a.out + "/trace.vcd");
     }
     if (!a.quiet) std::cout << human_summary(r) << "  outputs in " << a.out << "/\n";
+    return 0;
+}
+
+int cmd_view(const Args& a) {
+    if (a.view_dir.empty()) throw input_error("command line", "view", "needs OUTDIR (the --out of a stochz run --record)");
+    ViewArgs v;
+    v.dir = a.view_dir;
+    v.compare = a.compare;
+    v.serve = a.serve;
+    if (!a.port.empty()) {
+        char* end = nullptr;
+        const long p = std::strtol(a.port.c_str(), &end, 10);
+        if (!end || *end || p < 1 || p > 65535) throw input_error("command line", "--port", "expects a port number 1-65535");
+        v.port = int(p);
+    }
+    const std::string index = write_view(v);
+    if (!a.quiet) std::cout << "viewer: " << index << " (opens from disk; no server or network needed)\n";
+    if (v.serve) serve_directory(v.dir + "/view", v.port);
     return 0;
 }
 
@@ -175,6 +220,7 @@ int cli_main(int argc, char** argv) {
             return 0;
         }
         if (a.cmd == "run") return cmd_run(a);
+        if (a.cmd == "view") return cmd_view(a);
         if (a.cmd == "bench") {
             BenchArgs b;
             b.scene = a.scene;
