@@ -22,6 +22,12 @@ add_dependencies(stochz_sc_tests stochz)
 gtest_discover_tests(stochz_sc_tests DISCOVERY_TIMEOUT 120
                      PROPERTIES ENVIRONMENT "SC_COPYRIGHT_MESSAGE=DISABLE")
 
+# The viewer in a real browser: headless Debian chromium through chromium-driver
+# and python3-selenium (scripts/install-deps.sh), Debian's python3 (viewer/test/).
+add_test(NAME Viewer.Browser
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/viewer/test/test_viewer_browser.py --stochz $<TARGET_FILE:stochz>)
+set_tests_properties(Viewer.Browser PROPERTIES TIMEOUT 300)
+
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
   file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
