@@ -585,7 +585,7 @@
   // time, so the first rows show at once however long the history is.
   function renderHistory(run, ev) {
     return '<div class="history" id="history-' + run.id + '"><h2>' + (state.runs.length > 1 ? run.id.toUpperCase() + ': ' : '') +
-      ev.length + ' events</h2><div class="scroll"><table><colgroup><col style="width:7em"><col style="width:13em"><col></colgroup>' +
+      ev.length + ' events</h2><div class="scroll"><table><colgroup><col style="width:7em"><col style="width:16em"><col></colgroup>' +
       '<thead><tr><th>time (ns)</th><th>event</th><th>details</th></tr></thead>' + historyRows(ev, 0, BATCH) + '</table></div></div>';
   }
   async function appendHistory(token) {
@@ -688,7 +688,7 @@
         const ws = [];
         for (let j = 0; j < n; j++) {
           const i = (ly * run.tw + lx) * n + j, w = words[i];
-          ws.push(hex(w));
+          ws.push(state.asDepth ? (w === run.clear ? 'clear    ' : decodeWord(run.fmt, w).toFixed(7)) : hex(w));
           if (w === run.clear) { rgb[0] = 20; rgb[1] = 24; rgb[2] = 40; }
           else { const v = decodeWord(run.fmt, w), g = 255 * (1 - 0.85 * (hi > lo ? (v - lo) / (hi - lo) : 0)); rgb[0] = rgb[1] = rgb[2] = g; }
           const x0 = (lx * cols + (j % cols)) * cell, y0 = (ly * rows + Math.floor(j / cols)) * cell;
@@ -704,7 +704,8 @@
     $('samples-title').textContent = (state.runs.length > 1 ? run.id.toUpperCase() + ': ' : '') + 'stored words after access #' + e.row +
       (run.groups > 1 ? ' (group ' + g + ')' : '') + ' at ' + ns(e.t) + ' ns; red: changed by it; near is bright' +
       (run.fmt.startsWith('float') ? '' : '');
-    $('samples-text').textContent = lines.join('\n');
+    $('samples-text').textContent = (state.asDepth ? 'depth d = decoded word (' + run.fmt + ')\n' : 'stored words (hex, ' + run.fmt + ')\n') + lines.join('\n');
+    state.shownSamples = [x, evIndex];
     const box = $('samples-box');
     box.className = 'shown';
     box.dataset.run = run.id;
@@ -724,6 +725,11 @@
       state.runs.forEach(paintResidency);
       drawMaps();
     }));
+    $('samples-as').addEventListener('click', () => {
+      state.asDepth = !state.asDepth;
+      $('samples-as').textContent = state.asDepth ? 'show stored words' : 'show depths d';
+      if (state.shownSamples) showSamples(...state.shownSamples);
+    });
     const kinds = [['tile-hiz', 'HiZ tests'], ['tile-z', 'depth tests'], ['feedback', 'feedback'], ['codec', 'codec'],
       ['cache-depth', 'depth cache'], ['cache-hiz', 'HiZ cache'], ['cache-tile_table', 'tile-table cache'], ['bus', 'bus']];
     $('history-filter').innerHTML = '<span class="caption">show</span>' + kinds.map(([k, l]) => '<label><input type="checkbox" id="filter-' + k +

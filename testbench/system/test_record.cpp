@@ -70,7 +70,7 @@ const Config kConfigs[] = {
     {"packed_zmask", "--set hiz.algorithm=packed_zmask"},
     {"tzslice", "--set hiz.algorithm=tzslice"},
     {"long_lines", "--set cache.depth.line_bytes=256 --set cache.hiz.line_bytes=128 --set memory.transaction_bytes=32"},
-    {"chess_motion", "--scene SCENE:chess_motion.json"},
+    {"chess_motion", "--scene SCENE:chess_motion.json --set scene.width=320 --set scene.height=180"},
     {"render_states", "--scene SCENE:render_states.json"},
 };
 

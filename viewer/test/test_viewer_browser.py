@@ -339,6 +339,9 @@ def test_single(d, fr, out, shots):
     final = fr.final_words(tile)
     check(len(words) == len(final) and all(f is None or w == f for w, f in zip(words, final)),
           f"tile {tile}: the words shown after its last write (access #{row}) are depth.bin's")
+    if shots:
+        d.execute_script("document.getElementById('tile-panel').scrollIntoView()")
+        d.save_screenshot(os.path.join(shots, "viewer_tile_history.png"))
     zrows = d.execute_script("return [...document.querySelectorAll('#history-a tbody tr.tile-z')].map(tr => tr.dataset.key)")
     writes = [k for k in zrows if T_["samples_count"][int(k.split(':')[1])] > 0]
     if check(writes, "the chosen tile has writes"):
@@ -348,9 +351,6 @@ def test_single(d, fr, out, shots):
         tile, row, words = shown()
         check(row == int(first.split(":")[1]) and words == fr.replay(tile, row),
               f"tile {tile}: the words shown after access #{row} are the log's samples replayed from clear")
-    if shots:
-        d.execute_script("document.getElementById('tile-panel').scrollIntoView()")
-        d.save_screenshot(os.path.join(shots, "viewer_tile_history.png"))
     errs = console_errors(d)
     check(not errs, f"no console errors ({errs})")
 
