@@ -386,11 +386,11 @@ CoarseEntry HizUnit::coarse_interval(const uint8_t* m, uint32_t tile) const { re
 
 CoarseEntry HizUnit::coarse_bounds_now(uint32_t tile) {
     const uint64_t a = map_.hiz_addr(tile), first = a - a % kLineBytes;
-    std::vector<uint8_t> buf(size_t((a + map_.hiz_bytes - first + kLineBytes - 1) / kLineBytes * kLineBytes));
-    tlm::tlm_generic_payload gp;
+    std::vector<uint8_t>& buf = dbg_buf_;
+    buf.resize(size_t((a + map_.hiz_bytes - first + kLineBytes - 1) / kLineBytes * kLineBytes));
     for (size_t off = 0; off < buf.size(); off += kLineBytes) {
-        prepare_line(gp, tlm::TLM_READ_COMMAND, first + off, buf.data() + off);
-        to_cache->transport_dbg(gp);
+        prepare_line(dbg_gp_, tlm::TLM_READ_COMMAND, first + off, buf.data() + off);
+        to_cache->transport_dbg(dbg_gp_);
     }
     if (!packed_ || !resident_) return coarse_interval_at(buf.data() + (a - first));
     // PACKED ZMASK: a line the cache holds has its plain entries in the shadow.

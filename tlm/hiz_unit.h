@@ -124,6 +124,8 @@ public:
 private:
     void on_tile(TileTxn& t, sc_time& delay);
     CoarseEntry coarse_interval_at(const uint8_t* entry) const;  // the entries of one tile at `entry`
+    std::vector<uint8_t> dbg_buf_;                                // coarse_bounds_now's lines and payload
+    tlm::tlm_generic_payload dbg_gp_;
     AtHizStage* at_ = nullptr;
     void on_feedback(FeedbackTxn& f, sc_time& delay);
     sc_time line_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at);

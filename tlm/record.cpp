@@ -14,7 +14,6 @@ using namespace rec;
 FrameRecorder* FrameRecorder::active_ = nullptr;
 
 namespace {
-constexpr uint64_t kBatchRows = 1u << 16;
 constexpr char kMagic[8] = {'S', 'T', 'O', 'C', 'H', 'Z', 'R', 'C'};
 constexpr uint32_t kVersion = 1;
 }  // namespace

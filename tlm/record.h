@@ -49,6 +49,7 @@ constexpr uint8_t kTileReachedDepthUnit = 1, kTileWasClear = 2, kTileLoadedCompr
 constexpr uint32_t kNone32 = 0xffffffffu;
 constexpr uint64_t kNone64 = ~uint64_t(0);
 constexpr uint16_t kModeClear = 0xff;  // mode column: the tile is cleared (no data)
+constexpr uint64_t kBatchRows = 1u << 16;  // rows a table buffers before they go to the file
 
 // One column of a table, buffered between batches.
 struct ColumnBase {
@@ -60,14 +61,17 @@ struct ColumnBase {
     virtual size_t bytes() const = 0;
     virtual void clear() = 0;
 };
+// A fixed buffer of one batch: the table flushes before it is full, so a
+// push is one store (recording sits on every cache access).
 template <class T>
 struct Column : ColumnBase {
-    std::vector<T> v;
-    Column(std::vector<ColumnBase*>& table, const char* n, const char* t) : ColumnBase(n, t) { table.push_back(this); }
-    const void* data() const override { return v.data(); }
-    size_t bytes() const override { return v.size() * sizeof(T); }
-    void clear() override { v.clear(); }
-    void push(T x) { v.push_back(x); }
+    std::unique_ptr<T[]> v{new T[kBatchRows]};
+    size_t n = 0;
+    Column(std::vector<ColumnBase*>& table, const char* name, const char* t) : ColumnBase(name, t) { table.push_back(this); }
+    const void* data() const override { return v.get(); }
+    size_t bytes() const override { return n * sizeof(T); }
+    void clear() override { n = 0; }
+    void push(T x) { v[n++] = x; }
 };
 using U8 = Column<uint8_t>;
 using U16 = Column<uint16_t>;
