@@ -53,24 +53,24 @@ std::string asset(const std::string& name) {
 
 std::string base64(const std::string& in) {
     static const char* T = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    std::string out;
-    out.reserve((in.size() + 2) / 3 * 4);
+    const size_t n = in.size();
+    std::string out((n + 2) / 3 * 4, '=');
     const auto* p = reinterpret_cast<const uint8_t*>(in.data());
-    size_t i = 0, n = in.size();
-    for (; i + 2 < n; i += 3) {
+    char* o = out.data();
+    size_t i = 0;
+    for (; i + 2 < n; i += 3, o += 4) {
         const uint32_t v = uint32_t(p[i]) << 16 | uint32_t(p[i + 1]) << 8 | p[i + 2];
-        out += T[v >> 18];
-        out += T[(v >> 12) & 63];
-        out += T[(v >> 6) & 63];
-        out += T[v & 63];
+        o[0] = T[v >> 18];
+        o[1] = T[(v >> 12) & 63];
+        o[2] = T[(v >> 6) & 63];
+        o[3] = T[v & 63];
     }
     if (i < n) {
         uint32_t v = uint32_t(p[i]) << 16;
         if (i + 1 < n) v |= uint32_t(p[i + 1]) << 8;
-        out += T[v >> 18];
-        out += T[(v >> 12) & 63];
-        out += i + 1 < n ? T[(v >> 6) & 63] : '=';
-        out += '=';
+        o[0] = T[v >> 18];
+        o[1] = T[(v >> 12) & 63];
+        if (i + 1 < n) o[2] = T[(v >> 6) & 63];
     }
     return out;
 }
