@@ -400,6 +400,8 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     AtRecorder::set_active(top->at_rec.get());
     std::shared_ptr<FrameRecorder> record;  // --record (tlm/record.h)
     if (!opt.record_path.empty()) {
+        // The CLI allows --record with LT only (a functional run has no time, AT times its accesses later).
+        if (!cfg.lt()) throw std::logic_error("the event log is recorded in timing.mode=lt only");
         record = std::make_shared<FrameRecorder>(opt.record_path, top->map, uint32_t(geo.samples_per_tile()));
         record->add_cache(&top->depth_cache, 0);
         record->add_cache(&top->hiz_cache, 1);

@@ -71,6 +71,7 @@ const Config kConfigs[] = {
     {"tzslice", "--set hiz.algorithm=tzslice"},
     {"long_lines", "--set cache.depth.line_bytes=256 --set cache.hiz.line_bytes=128 --set memory.transaction_bytes=32"},
     {"chess_motion", "--scene SCENE:chess_motion.json --set scene.width=320 --set scene.height=180"},
+    {"sample_groups", "--set raster.tile_samples=2"},
     {"render_states", "--scene SCENE:render_states.json"},
 };
 
