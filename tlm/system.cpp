@@ -328,7 +328,8 @@ struct Top : sc_module {
     }
 
     static void debug_read(CacheBlock& cache, uint64_t addr, uint8_t* line) {
-        tlm::tlm_generic_payload gp;
+        // One payload for the whole read-back (constructing one allocates its extension array).
+        static thread_local tlm::tlm_generic_payload gp;
         prepare_line(gp, tlm::TLM_READ_COMMAND, addr, line);
         cache.debug_access(gp);
     }

@@ -12,7 +12,7 @@
 #pragma once
 #include <algorithm>
 #include <deque>
-#include <map>
+#include <vector>
 
 #include <systemc>
 
@@ -73,10 +73,9 @@ public:
         if (L == 0) return arrival;
         // Fast path: at or after everything booked (the common case): extend
         // or append the last interval without a search.
-        if (!busy_.empty() && s >= last_end_) {
-            auto last = std::prev(busy_.end());
-            if (s == last_end_) last->second = s + L;
-            else busy_.emplace_hint(busy_.end(), s, s + L);
+        if (head_ < busy_.size() && s >= last_end_) {
+            if (s == last_end_) busy_.back().end = s + L;
+            else busy_.push_back({s, s + L});
             last_end_ = s + L;
             busy_total_ += L;
             ++bookings_;
@@ -85,13 +84,10 @@ public:
         }
         prune(horizon);
         // First interval that ends after start.
-        auto it = busy_.upper_bound(start);
-        if (it != busy_.begin()) {
-            auto prev = std::prev(it);
-            if (prev->second > start) start = prev->second;
-        }
-        while (it != busy_.end() && it->first < start + L) {
-            start = std::max(start, it->second);
+        size_t it = upper_bound(start);
+        if (it != head_ && busy_[it - 1].end > start) start = busy_[it - 1].end;
+        while (it < busy_.size() && busy_[it].start < start + L) {
+            start = std::max(start, busy_[it].end);
             ++it;
         }
         insert(start, start + L);
@@ -105,25 +101,45 @@ public:
     uint64_t busy_value() const { return busy_total_; }
 
 private:
+    // Disjoint busy intervals sorted by start, touching ones merged, in a flat
+    // vector: [head_, size) are live, the ones before head_ forgotten (pruned
+    // from the front, compacted now and then). A tree would cost a node
+    // allocation a booking on the bus's and every port's hot path.
+    struct Interval { uint64_t start, end; };
+    size_t upper_bound(uint64_t v) const {  // first live interval starting after v
+        return size_t(std::upper_bound(busy_.begin() + long(head_), busy_.end(), v,
+                                       [](uint64_t x, const Interval& i) { return x < i.start; }) - busy_.begin());
+    }
     void insert(uint64_t s, uint64_t e) {
         busy_total_ += e - s;
         last_end_ = std::max(last_end_, e);
-        auto it = busy_.lower_bound(s);
-        // merge with neighbours that touch
-        if (it != busy_.begin()) {
-            auto prev = std::prev(it);
-            if (prev->second == s) { s = prev->first; busy_.erase(prev); }
+        // The new interval fits a free gap: only its two neighbours can touch it.
+        const size_t i = size_t(std::lower_bound(busy_.begin() + long(head_), busy_.end(), s,
+                                                 [](const Interval& iv, uint64_t x) { return iv.start < x; }) - busy_.begin());
+        const bool prev = i > head_ && busy_[i - 1].end == s;
+        const bool next = i < busy_.size() && busy_[i].start == e;
+        if (prev && next) {
+            busy_[i - 1].end = busy_[i].end;
+            busy_.erase(busy_.begin() + long(i));
+        } else if (prev) {
+            busy_[i - 1].end = e;
+        } else if (next) {
+            busy_[i].start = s;
+        } else {
+            busy_.insert(busy_.begin() + long(i), Interval{s, e});
         }
-        it = busy_.find(e);
-        if (it != busy_.end()) { e = it->second; busy_.erase(it); }
-        busy_[s] = e;
     }
     void prune(const sc_time& horizon) {
-        uint64_t h = horizon.value();
-        while (!busy_.empty() && busy_.begin()->second < h) busy_.erase(busy_.begin());
+        const uint64_t h = horizon.value();
+        while (head_ < busy_.size() && busy_[head_].end < h) ++head_;
+        if (head_ >= 64 && head_ * 2 >= busy_.size()) {
+            busy_.erase(busy_.begin(), busy_.begin() + long(head_));
+            head_ = 0;
+        }
     }
-    std::map<uint64_t, uint64_t> busy_;  // start -> end (kernel time units)
-    uint64_t last_end_ = 0;              // end of the last interval (busy_ non-empty)
+    std::vector<Interval> busy_;  // kernel time units
+    size_t head_ = 0;
+    uint64_t last_end_ = 0;       // end of the last interval (when any is live)
     uint64_t bookings_ = 0, waited_ = 0, busy_total_ = 0;
 };
 
