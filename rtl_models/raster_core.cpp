@@ -2,9 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 
+#include "sample_table.h"
+
 namespace stochz {
+
+// Time bins of the hull traversal move a triangle's vertices by about this
+// many pixels (fewer bins cost less setup, finer ones test fewer samples).
+constexpr double kHullPixelsPerBin = 2.0;
 
 namespace {
 inline int64_t floor_div(int64_t a, int64_t b) {
@@ -25,69 +32,25 @@ SetupResult setup_stochastic(const ClipTriangle& tri, const TileGeometry& geo, T
     for (int i = 0; i < depth_function_coefficients(s.fn.kind); ++i)
         if (!std::isfinite(s.fn.k[i])) return SetupResult::Degenerate;
     s.front_facing = true;  // per sample
-    // Screen bounds: a vertex's projection is monotone in t and in each lens
-    // coordinate (linear over linear), so over a time interval the corners
-    // (interval ends, u, v in {-1, 1}) bound it. The triangle's bounds are
-    // kept per time bucket (a cheap per-sample reject) and their union is the
-    // bounding box. A vertex at w <= 0 at a bucket end: no bound.
-    auto vertex_at = [&](int k, double t, glm::dvec3& P, double& c) {
-        P = s.hom.open[k] + t * (s.hom.close[k] - s.hom.open[k]);
-        c = s.hom.coc_open[k] + t * (s.hom.coc_close[k] - s.hom.coc_open[k]);
-    };
-    // Only points in front of the near plane (w >= near_w) can pass the
-    // per-sample depth clip. A vertex contributes its projection at the
-    // bucket ends where it is in front; an edge that crosses w = near_w
-    // contributes the point where it does, whose x_p lies between its
-    // vertices' x_p (linear in t, so between the bucket ends' values) and
-    // whose w is near_w. Every bucket is thereby bounded.
-    const double wn = g.near_w > 0.0 ? g.near_w * (1.0 - 1e-9) : 0.0;
+    // Screen bounds per 1/16 of the shutter (interval_screen_box): a cheap
+    // per-sample reject, and their union is the bounding box. A vertex at
+    // w <= 0 at a bucket end: no bound.
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
     bool bounded = true;
     for (int b = 0; b < TriangleSetup::kTimeBuckets; ++b) {
-        double bx0 = 1e300, bx1 = -1e300, by0 = 1e300, by1 = -1e300;
-        bool bb = true;
-        auto add = [&](double xp, double yp, double w, double c) {
-            for (int su = -1; su <= 1; su += 2)
-                for (int sv = -1; sv <= 1; sv += 2) {
-                    double X = (xp + c * g.lens_x * su) / w, Y = (yp + c * g.lens_y * sv) / w;
-                    bx0 = std::min(bx0, X); bx1 = std::max(bx1, X);
-                    by0 = std::min(by0, Y); by1 = std::max(by1, Y);
-                }
-        };
-        glm::dvec3 P[3][2];
-        double C[3][2];
-        for (int k = 0; k < 3; ++k)
-            for (int end = 0; end < 2; ++end) vertex_at(k, double(b + end) / TriangleSetup::kTimeBuckets, P[k][end], C[k][end]);
-        for (int k = 0; k < 3; ++k)
-            for (int end = 0; end < 2; ++end)
-                if (P[k][end].z >= wn && P[k][end].z > 0.0) add(P[k][end].x, P[k][end].y, P[k][end].z, C[k][end]);
-        for (int k = 0; k < 3 && bb; ++k) {
-            int j = (k + 1) % 3;
-            double wlo = std::min({P[k][0].z, P[k][1].z, P[j][0].z, P[j][1].z});
-            double whi = std::max({P[k][0].z, P[k][1].z, P[j][0].z, P[j][1].z});
-            if (!(wlo < wn && whi >= wn)) continue;  // the edge never crosses the near plane here
-            if (!(wn > 0.0)) { bb = false; break; }
-            double xl = std::min({P[k][0].x, P[k][1].x, P[j][0].x, P[j][1].x});
-            double xh = std::max({P[k][0].x, P[k][1].x, P[j][0].x, P[j][1].x});
-            double yl = std::min({P[k][0].y, P[k][1].y, P[j][0].y, P[j][1].y});
-            double yh = std::max({P[k][0].y, P[k][1].y, P[j][0].y, P[j][1].y});
-            double cn = double(g.c0) + double(g.c1) * wn;  // the lens shear at w = near_w
-            add(xl, yl, wn, cn);
-            add(xh, yh, wn, cn);
-            add(xl, yh, wn, cn);
-            add(xh, yl, wn, cn);
-        }
-        if (!bb) {
+        double bx[4];
+        if (!interval_screen_box(s.hom, g, double(b) / TriangleSetup::kTimeBuckets,
+                                 double(b + 1) / TriangleSetup::kTimeBuckets, bx)) {
             bounded = false;
-            bx0 = by0 = -1e30; bx1 = by1 = 1e30;
+            bx[0] = bx[1] = -1e30; bx[2] = bx[3] = 1e30;
         }
         // Widen by a pixel so float rounding of the box never rejects a covered sample.
-        s.bucket_box[b][0] = float(std::max(bx0 - 1.0, -1e30));
-        s.bucket_box[b][1] = float(std::max(by0 - 1.0, -1e30));
-        s.bucket_box[b][2] = float(std::min(bx1 + 1.0, 1e30));
-        s.bucket_box[b][3] = float(std::min(by1 + 1.0, 1e30));
-        x0 = std::min(x0, bx0); x1 = std::max(x1, bx1);
-        y0 = std::min(y0, by0); y1 = std::max(y1, by1);
+        s.bucket_box[b][0] = float(std::max(bx[0] - 1.0, -1e30));
+        s.bucket_box[b][1] = float(std::max(bx[1] - 1.0, -1e30));
+        s.bucket_box[b][2] = float(std::min(bx[2] + 1.0, 1e30));
+        s.bucket_box[b][3] = float(std::min(bx[3] + 1.0, 1e30));
+        x0 = std::min(x0, bx[0]); x1 = std::max(x1, bx[2]);
+        y0 = std::min(y0, bx[1]); y1 = std::max(y1, bx[3]);
     }
     if (bounded) {
         if (!(x0 <= x1) || x1 < 0.0 || y1 < 0.0 || x0 >= geo.width || y0 >= geo.height) return SetupResult::OutsideScreen;
@@ -98,25 +61,39 @@ SetupResult setup_stochastic(const ClipTriangle& tri, const TileGeometry& geo, T
     } else {
         s.px0 = 0; s.px1 = geo.width - 1; s.py0 = 0; s.py1 = geo.height - 1;
     }
+    if (s.tables) {
+        make_time_bins(s.hom, g, TileSampleTable::kTimeCells, kHullPixelsPerBin, s.bounds);
+        // |x|, |y|, |w| of any vertex over the shutter and lens (the brute test's magnitudes).
+        for (int c = 0; c < 3; ++c) {
+            double m = 0;
+            for (int k = 0; k < 3; ++k) {
+                const double lens = c == 0 ? std::abs(double(g.lens_x)) : c == 1 ? std::abs(double(g.lens_y)) : 0.0;
+                m = std::max(m, std::max(std::abs(s.hom.open[k][c]), std::abs(s.hom.close[k][c])) +
+                                    lens * std::max(std::abs(s.hom.coc_open[k]), std::abs(s.hom.coc_close[k])));
+            }
+            s.vertex_bound[c] = m;
+        }
+    }
     return SetupResult::Ok;
 }
 
-}  // namespace
-
-bool stochastic_sample(const TriangleSetup& s, const SamplePattern& pat, DepthFormat fmt, int px, int py, int i,
-                       uint32_t& word) {
-    const SampleTUV q = pat.tuv(px, py, i);
-    const DepthGlobals& g = *s.globals;
-    const double t = q.t, u = q.u, v = q.v;
-    {
-        int b = std::min(TriangleSetup::kTimeBuckets - 1, int(q.t * TriangleSetup::kTimeBuckets));
-        const float* bx = s.bucket_box[b];
-        const float X = float(px) + float(pat.sub_x(i)) * (1.0f / kSubpixelScale);
-        const float Y = float(py) + float(pat.sub_y(i)) * (1.0f / kSubpixelScale);
+// The brute traversal's per-sample reject: outside the screen box of the
+// sample's 1/16 of the shutter.
+inline bool bucket_reject(const TriangleSetup& s, float X, float Y, float t) {
 #ifndef STOCHZ_NO_BUCKET_REJECT  // (a build without it checks that the bounds are conservative)
-        if (X < bx[0] || X > bx[2] || Y < bx[1] || Y > bx[3]) return false;
+    const int b = std::min(TriangleSetup::kTimeBuckets - 1, int(t * TriangleSetup::kTimeBuckets));
+    const float* bx = s.bucket_box[b];
+    return X < bx[0] || X > bx[2] || Y < bx[1] || Y > bx[3];
+#else
+    (void)s; (void)X; (void)Y; (void)t;
+    return false;
 #endif
-    }
+}
+
+// Edge functions and facing of the triangle at (t, u, v), in double from the
+// vertices: the reference coverage decision.
+bool cover_double(const TriangleSetup& s, double X, double Y, double t, double u, double v) {
+    const DepthGlobals& g = *s.globals;
     glm::dvec3 P[3];
     for (int k = 0; k < 3; ++k) {
         P[k] = s.hom.open[k] + t * (s.hom.close[k] - s.hom.open[k]);
@@ -132,7 +109,6 @@ bool stochastic_sample(const TriangleSetup& s, const SamplePattern& pat, DepthFo
     if (s.state.cull == CullMode::Back && !front) return false;
     if (s.state.cull == CullMode::Front && front) return false;
     const double sg = D > 0.0 ? 1.0 : -1.0;
-    const double X = double(pat.sub_x(i)) / kSubpixelScale + px, Y = double(pat.sub_y(i)) / kSubpixelScale + py;
     for (int k = 0; k < 3; ++k) {
         glm::dvec3 n = glm::cross(P[(k + 1) % 3], P[(k + 2) % 3]) * sg;
         double e = n.x * X + n.y * Y + n.z;
@@ -140,17 +116,38 @@ bool stochastic_sample(const TriangleSetup& s, const SamplePattern& pat, DepthFo
         // to the triangle whose edge normal points right, or down (top-left).
         if (e < 0.0 || (e == 0.0 && !(n.x > 0.0 || (n.x == 0.0 && n.y > 0.0)))) return false;
     }
-    float val = s.eval_depth(px, py, float(X), float(Y), q.t, q.u, q.v);
+    return true;
+}
+
+inline bool depth_clip_word(const TriangleSetup& s, DepthFormat fmt, int px, int py, float X, float Y,
+                            float t, float u, float v, uint32_t& word) {
+    const float val = s.eval_depth(px, py, X, Y, t, u, v);
     if (!(val >= 0.0f && val <= 1.0f)) return false;  // depth clip; also rejects NaN
     word = encode_depth(fmt, val);
     return true;
 }
 
+}  // namespace
+
+SampleTUV tables_tuv(SampleTables& tables, int px, int py, int i) { return tables.tuv(px, py, i); }
+
+bool stochastic_sample(const TriangleSetup& s, const SamplePattern& pat, DepthFormat fmt, int px, int py, int i,
+                       uint32_t& word) {
+    const SampleTUV q = pat.tuv(px, py, i);
+    const float Xf = float(px) + float(pat.sub_x(i)) * (1.0f / kSubpixelScale);
+    const float Yf = float(py) + float(pat.sub_y(i)) * (1.0f / kSubpixelScale);
+    if (bucket_reject(s, Xf, Yf, q.t)) return false;
+    const double X = double(pat.sub_x(i)) / kSubpixelScale + px, Y = double(pat.sub_y(i)) / kSubpixelScale + py;
+    if (!cover_double(s, X, Y, q.t, q.u, q.v)) return false;
+    return depth_clip_word(s, fmt, px, py, float(X), float(Y), q.t, q.u, q.v, word);
+}
+
 SetupResult setup_triangle(const ClipTriangle& tri, const TileGeometry& geo, DepthFormat fmt,
-                           TriangleSetup& s, const DepthGlobals* globals, bool defocus6) {
+                           TriangleSetup& s, const DepthGlobals* globals, bool defocus6, SampleTables* tables) {
     s.state = RenderState::from_flags(tri.flags);
     s.draw = tri.draw;
     s.stochastic = false;
+    s.tables = tables;
     if (!tri.is_static()) {
         if (!globals) return SetupResult::NotStatic;
         return setup_stochastic(tri, geo, s, *globals, defocus6);
@@ -238,6 +235,209 @@ void TileGeometry::init_groups(const SamplePattern& pat) {
     }
 }
 
+namespace {
+
+// The fp32 coverage test of the hull traversal: the vertices re-based to the
+// tile's corner (x' = x - X0 w, y' = y - Y0 w: a shear of determinant 1, which
+// leaves D and every edge value unchanged and keeps the fp32 terms small),
+// and a margin that bounds the fp32 evaluation's error plus the double
+// reference's own. Where every value clears its margin the fp32 signs are the
+// double test's signs; otherwise the sample goes to the double test.
+struct FastCoverage {
+    bool ok = false;
+    float ox[3] = {}, oy[3] = {}, ow[3] = {}, dx[3] = {}, dy[3] = {}, dw[3] = {}, co[3] = {}, dc[3] = {};
+    float lx = 0, ly = 0;
+    float margin_e = 0, margin_d = 0;
+};
+
+void fast_coverage_setup(const TriangleSetup& s, int X0, int Y0, int tw, int th, FastCoverage& f) {
+    const DepthGlobals& g = *s.globals;
+    double pm[3] = {0, 0, 0};
+    for (int k = 0; k < 3; ++k) {
+        const glm::dvec3& O = s.hom.open[k];
+        const glm::dvec3 D = s.hom.close[k] - s.hom.open[k];
+        const double ox = O.x - X0 * O.z, oy = O.y - Y0 * O.z, dx = D.x - X0 * D.z, dy = D.y - Y0 * D.z;
+        f.ox[k] = float(ox); f.oy[k] = float(oy); f.ow[k] = float(O.z);
+        f.dx[k] = float(dx); f.dy[k] = float(dy); f.dw[k] = float(D.z);
+        f.co[k] = float(s.hom.coc_open[k]);
+        f.dc[k] = float(s.hom.coc_close[k] - s.hom.coc_open[k]);
+        const double cm = std::abs(s.hom.coc_open[k]) + std::abs(s.hom.coc_close[k] - s.hom.coc_open[k]);
+        pm[0] = std::max(pm[0], std::abs(ox) + std::abs(dx) + cm * std::abs(double(g.lens_x)));
+        pm[1] = std::max(pm[1], std::abs(oy) + std::abs(dy) + cm * std::abs(double(g.lens_y)));
+        pm[2] = std::max(pm[2], std::abs(O.z) + std::abs(D.z));
+    }
+    f.lx = g.lens_x;
+    f.ly = g.lens_y;
+    // |n| <= 2 |P||P| per component; e = n . (x', y', 1) with |x'| <= tw, |y'| <= th.
+    const double se = 2.0 * (pm[1] * pm[2] * tw + pm[0] * pm[2] * th + pm[0] * pm[1]);
+    const double sd = 6.0 * pm[0] * pm[1] * pm[2];
+    const double* pa = s.vertex_bound;  // the double test's terms, not re-based
+    const double xa = double(X0) + tw, ya = double(Y0) + th;
+    const double te = 2.0 * (pa[1] * pa[2] * xa + pa[0] * pa[2] * ya + pa[0] * pa[1]);
+    const double td = 6.0 * pa[0] * pa[1] * pa[2];
+    // About 21 and 29 roundings' worth in fp32 (see docs/PERFORMANCE.md), taken 3x and 2x;
+    // the double test's own error (and the double re-basing) generously.
+    const double me = 64.0 * 0x1p-24 * se + 256.0 * 0x1p-53 * te;
+    const double md = 64.0 * 0x1p-24 * sd + 256.0 * 0x1p-53 * td;
+    f.ok = std::isfinite(me) && std::isfinite(md) && me < 1e30 && md < 1e30;
+    for (int k = 0; k < 3 && f.ok; ++k)
+        f.ok = std::isfinite(f.ox[k]) && std::isfinite(f.oy[k]) && std::isfinite(f.dx[k]) && std::isfinite(f.dy[k]);
+    f.margin_e = float(me) * 1.0001f;
+    f.margin_d = float(md) * 1.0001f;
+}
+
+// 1 covered (edges and facing), 0 not, -1 too close to call in fp32.
+inline int fast_cover(const FastCoverage& f, CullMode cull, float xl, float yl, float t, float u, float v) {
+    float px[3], py[3], pw[3];
+    for (int k = 0; k < 3; ++k) {
+        const float c = f.co[k] + t * f.dc[k];
+        pw[k] = f.ow[k] + t * f.dw[k];
+        px[k] = (f.ox[k] + t * f.dx[k]) + (c * f.lx) * u;
+        py[k] = (f.oy[k] + t * f.dy[k]) + (c * f.ly) * v;
+    }
+    float nx[3], ny[3], nz[3];
+    for (int k = 0; k < 3; ++k) {
+        const int i = k == 2 ? 0 : k + 1, j = k == 0 ? 2 : k - 1;  // (k + 1) % 3, (k + 2) % 3
+        nx[k] = py[i] * pw[j] - pw[i] * py[j];
+        ny[k] = pw[i] * px[j] - px[i] * pw[j];
+        nz[k] = px[i] * py[j] - py[i] * px[j];
+    }
+    const float D = px[0] * nx[0] + py[0] * ny[0] + pw[0] * nz[0];
+    if (!(std::abs(D) > f.margin_d)) return -1;  // also NaN
+    const bool front = D < 0.0f;
+    if (cull == CullMode::Back && !front) return 0;
+    if (cull == CullMode::Front && front) return 0;
+    int sure = 0;
+    for (int k = 0; k < 3; ++k) {
+        const float raw = nx[k] * xl + ny[k] * yl + nz[k];
+        const float e = front ? -raw : raw;  // sg * e: the sign of D orients the edges
+        if (e < -f.margin_e) return 0;
+        sure += e > f.margin_e;
+    }
+    return sure == 3 ? 1 : -1;
+}
+
+bool rasterize_tile_hull(const TriangleSetup& s, const TileGeometry& geo, DepthFormat fmt, int tile_x, int tile_y,
+                         TileCoverage& out, int group) {
+    const int tx0 = tile_x * geo.tile_w, ty0 = tile_y * geo.tile_h;
+    const int x0 = std::max(tx0, s.px0), x1 = std::min(tx0 + geo.tile_w - 1, s.px1);
+    const int y0 = std::max(ty0, s.py0), y1 = std::min(ty0 + geo.tile_h - 1, s.py1);
+    out.tested = out.bound_checks = out.fallbacks = out.covered = 0;
+    out.full = false;
+    if (x0 > x1 || y0 > y1) return false;
+    const float fx0 = float(tx0), fy0 = float(ty0), fx1 = float(tx0 + geo.tile_w), fy1 = float(ty0 + geo.tile_h);
+    auto misses = [&](const float* bx) { return bx[0] > fx1 || bx[2] < fx0 || bx[1] > fy1 || bx[3] < fy0; };
+    // Bins whose box meets the tile, eight at a time first; the table is not
+    // even fetched for a tile the triangle's bins all miss.
+    uint16_t live[TileSampleTable::kTimeCells];
+    int nlive = 0;
+    const StochasticBounds& bd = s.bounds;
+    for (int gi = 0; gi < int(bd.group_box.size()); ++gi) {
+        if (misses(bd.group_box[size_t(gi)].data())) continue;
+        const int b1 = std::min(bd.bins, (gi + 1) * StochasticBounds::kGroup);
+        for (int b = gi * StochasticBounds::kGroup; b < b1; ++b)
+            if (!misses(bd.bin[size_t(b)].box)) live[nlive++] = uint16_t(b);
+    }
+    if (!nlive) return false;
+    const TileSampleTable& ts = s.tables->tile(tile_x, tile_y, group);
+    // The triangle's bounding box inside the tile, tile-local: brute tests no sample outside it.
+    const float cx0 = float(x0 - tx0), cx1 = float(x1 - tx0 + 1), cy0 = float(y0 - ty0), cy1 = float(y1 - ty0 + 1);
+    const int shift = 8 - bd.log2_bins;  // TileSampleTable::kTimeCells = 256 cells a shutter
+    FastCoverage fc;
+    bool fc_ready = false;
+    uint32_t lo = UINT32_MAX, hi = 0;
+    int covered = 0, tested = 0, checks = 0, fallbacks = 0;
+    // Scratch off the stack: SystemC threads (AT mode) run on small stacks.
+    struct Scratch { alignas(32) float qx[kMaxTileSamples], qy[kMaxTileSamples], au[kMaxTileSamples], av[kMaxTileSamples];
+                     alignas(32) int32_t ok[kMaxTileSamples], in[kMaxTileSamples]; };
+    thread_local std::unique_ptr<Scratch> scratch;
+    if (!scratch) scratch = std::make_unique<Scratch>();
+    float* qx = scratch->qx; float* qy = scratch->qy; float* au = scratch->au; float* av = scratch->av;
+    int32_t* ok = scratch->ok;
+    for (int li = 0; li < nlive; ++li) {
+        const int b = live[li];
+        const int r0 = ts.start[b << shift], r1 = ts.start[(b + 1) << shift];
+        const int n = r1 - r0;
+        if (!n) continue;
+        const TimeBin& tb = bd.bin[size_t(b)];
+        const float* X = ts.x + r0;
+        const float* Y = ts.y + r0;
+        const float* U = ts.u + r0;
+        const float* V = ts.v + r0;
+        // Bounding box of the triangle in the tile, and the bin's box (branch-free, vectorised).
+        const float bx0 = std::max(cx0, tb.box[0] - fx0), bx1 = tb.box[2] - fx0;
+        const float by0 = std::max(cy0, tb.box[1] - fy0), by1 = tb.box[3] - fy0;
+        // The bin's box and the triangle's bounding box (branch-free, vectorised), then the
+        // survivors compacted, then the bin's planes on them.
+        int m = 0;
+        for (int j = 0; j < n; ++j) {
+            const int in = (X[j] >= bx0) & (X[j] < cx1) & (X[j] <= bx1) & (Y[j] >= by0) & (Y[j] < cy1) & (Y[j] <= by1);
+            ok[m] = j;
+            m += in;
+        }
+        if (tb.hull && tb.planes && m) {
+            checks += m;
+            const float ax = tb.ax, ay = tb.ay;
+            for (int q = 0; q < m; ++q) {
+                const int j = ok[q];
+                qx[q] = X[j] - ax * U[j];
+                qy[q] = Y[j] - ay * V[j];
+                au[q] = std::abs(U[j]);
+                av[q] = std::abs(V[j]);
+            }
+            int32_t* in = scratch->in;
+            for (int q = 0; q < m; ++q) in[q] = -1;
+            for (int p = 0; p < tb.planes; ++p) {
+                const float nx = tb.fnx[p], ny = tb.fny[p], kx = tb.fkx[p], ky = tb.fky[p];
+                const float h = float(tb.h[p] - tb.nx[p] * tx0 - tb.ny[p] * ty0);
+                for (int q = 0; q < m; ++q) in[q] &= -int32_t(nx * qx[q] + ny * qy[q] <= h + kx * au[q] + ky * av[q]);
+            }
+            int m2 = 0;
+            for (int q = 0; q < m; ++q) {
+                ok[m2] = ok[q];
+                m2 += in[q] & 1;
+            }
+            m = m2;
+        }
+        for (int q = 0; q < m; ++q) {
+            const int j = ok[q];
+            const int at = r0 + j;
+            const float xl = X[j], yl = Y[j], t = ts.t[at], u = U[j], v = V[j];
+            ++tested;
+            // Today's per-sample test from here on: the bucket reject, coverage, depth clip.
+            const float Xs = fx0 + xl, Ys = fy0 + yl;
+            if (bucket_reject(s, Xs, Ys, t)) continue;
+            if (!fc_ready) {
+                fast_coverage_setup(s, tx0, ty0, geo.tile_w, geo.tile_h, fc);
+                fc_ready = true;
+            }
+            int r = fc.ok ? fast_cover(fc, s.state.cull, xl, yl, t, u, v) : -1;
+            if (r < 0) {
+                ++fallbacks;
+                r = cover_double(s, double(Xs), double(Ys), t, u, v);
+            }
+            if (!r) continue;
+            uint32_t w;
+            if (!depth_clip_word(s, fmt, tx0 + int(xl), ty0 + int(yl), Xs, Ys, t, u, v, w)) continue;
+            out.mask.set(ts.idx[at]);
+            ++covered;
+            const uint32_t k = depth_key(fmt, w);
+            lo = std::min(lo, k);
+            hi = std::max(hi, k);
+        }
+    }
+    out.tested = tested;
+    out.bound_checks = checks;
+    out.fallbacks = fallbacks;
+    out.covered = covered;
+    out.full = covered == geo.samples_per_tile();
+    out.zmin_key = lo;
+    out.zmax_key = hi;
+    return covered > 0;
+}
+
+}  // namespace
+
 bool rasterize_tile(const TriangleSetup& s, const SamplePattern& pat, const TileGeometry& geo,
                     DepthFormat fmt, int tile_x, int tile_y, TileCoverage& out, int group) {
     const int spp = geo.n();  // samples of each pixel in this tile
@@ -251,7 +451,9 @@ bool rasterize_tile(const TriangleSetup& s, const SamplePattern& pat, const Tile
     int x0 = std::max(tx0, s.px0), x1 = std::min(tx0 + geo.tile_w - 1, s.px1);
     int y0 = std::max(ty0, s.py0), y1 = std::min(ty0 + geo.tile_h - 1, s.py1);
     int covered = 0;
+    if (s.stochastic && s.tables) return rasterize_tile_hull(s, geo, fmt, tile_x, tile_y, out, group);
     out.tested = (x0 <= x1 && y0 <= y1) ? (x1 - x0 + 1) * (y1 - y0 + 1) * spp : 0;
+    out.bound_checks = out.fallbacks = 0;
     if (s.stochastic) {
         // Time buckets whose screen bounds overlap this tile; a sample whose
         // time stratum (widened by a bucket for rounding) meets none of them
@@ -305,7 +507,42 @@ bool rasterize_tile(const TriangleSetup& s, const SamplePattern& pat, const Tile
         return covered > 0;
     }
     int64_t minX = INT64_MAX, maxX = INT64_MIN, minY = INT64_MAX, maxY = INT64_MIN;
-    if (x0 <= x1 && y0 <= y1) {
+    if (s.tables && x0 <= x1 && y0 <= y1) {
+        // Hierarchical (raster.traversal=hull): the edge functions are linear,
+        // so over the rectangle that holds the region's samples their extremes
+        // are at its corners. Every edge non-negative everywhere: all samples
+        // covered, none tested; an edge negative everywhere: none covered.
+        int sx0 = 255, sx1 = 0, sy0 = 255, sy1 = 0;
+        for (int i = 0; i < spp; ++i) {
+            sx0 = std::min(sx0, pat.sub_x(mem[i])); sx1 = std::max(sx1, pat.sub_x(mem[i]));
+            sy0 = std::min(sy0, pat.sub_y(mem[i])); sy1 = std::max(sy1, pat.sub_y(mem[i]));
+        }
+        const int64_t X0 = int64_t(x0) * kSubpixelScale + sx0, X1 = int64_t(x1) * kSubpixelScale + sx1;
+        const int64_t Y0 = int64_t(y0) * kSubpixelScale + sy0, Y1 = int64_t(y1) * kSubpixelScale + sy1;
+        bool all_in = true;
+        for (int k = 0; k < 3; ++k) {
+            const int64_t lo = s.a[k] * (s.a[k] > 0 ? X0 : X1) + s.b[k] * (s.b[k] > 0 ? Y0 : Y1) + s.c[k];
+            const int64_t hi = s.a[k] * (s.a[k] > 0 ? X1 : X0) + s.b[k] * (s.b[k] > 0 ? Y1 : Y0) + s.c[k];
+            if (hi < 0) {
+                out.tested = 0;
+                out.covered = 0;
+                out.full = false;
+                return false;
+            }
+            all_in = all_in && lo >= 0;
+        }
+        if (all_in) {
+            for (int py = y0; py <= y1; ++py)
+                for (int px = x0; px <= x1; ++px) {
+                    const int base = ((py - ty0) * geo.tile_w + (px - tx0)) * spp;
+                    for (int i = 0; i < spp; ++i) out.mask.set(base + i);
+                }
+            covered = (x1 - x0 + 1) * (y1 - y0 + 1) * spp;
+            out.tested = 0;
+            minX = X0; maxX = X1; minY = Y0; maxY = Y1;
+        }
+    }
+    if (x0 <= x1 && y0 <= y1 && !covered) {
         int64_t off[3][16];
         for (int k = 0; k < 3; ++k)
             for (int i = 0; i < spp; ++i)

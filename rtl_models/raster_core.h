@@ -10,9 +10,12 @@
 #include "depth_plane.h"
 #include "render_state.h"
 #include "sample_pattern.h"
+#include "stochastic_bounds.h"
 #include "triangle.h"
 
 namespace stochz {
+
+class SampleTables;
 
 constexpr int kMaxTileSamples = 4096;
 
@@ -66,6 +69,14 @@ struct TriangleSetup {
     DepthFunction fn;
     HomogeneousTriangle hom;
     const DepthGlobals* globals = nullptr;
+    // raster.traversal=hull (tables set): the per-tile sample tables, the
+    // triangle's time bins, and magnitude bounds of its pixel-homogeneous
+    // vertices (x, y, w over the shutter and lens) for the fp32 test's margin.
+    // Static triangles use the tables' presence only to take the
+    // hierarchical (whole-tile accept/reject) integer traversal.
+    SampleTables* tables = nullptr;
+    StochasticBounds bounds;
+    double vertex_bound[3] = {0, 0, 0};
     // With globals->grid8: the descriptor of the 8x8 block last evaluated.
     mutable DepthFunction block_fn;
     mutable int block_x = -1, block_y = -1;
@@ -87,9 +98,13 @@ struct TriangleSetup {
 // Setup of a triangle. Static triangles take the exact integer path; others
 // need the frame's depth globals (nullptr: NotStatic). Returns Ok with `out`
 // filled, or why it produces no samples. defocus6: the 6-coefficient
-// defocus descriptor instead of the 8-coefficient one.
+// defocus descriptor instead of the 8-coefficient one. tables: take the
+// bounded traversal (raster.traversal=hull) with these per-tile sample
+// tables; nullptr: today's brute traversal (raster.traversal=brute), the
+// reference. Both give the same coverage, bit for bit.
 SetupResult setup_triangle(const ClipTriangle& tri, const TileGeometry& geo, DepthFormat fmt,
-                           TriangleSetup& out, const DepthGlobals* globals = nullptr, bool defocus6 = false);
+                           TriangleSetup& out, const DepthGlobals* globals = nullptr, bool defocus6 = false,
+                           SampleTables* tables = nullptr);
 
 struct SampleMask {
     uint64_t w[kMaxTileSamples / 64];
@@ -101,7 +116,10 @@ struct SampleMask {
 struct TileCoverage {
     int tile_x = 0, tile_y = 0, group = 0;
     int covered = 0;                 // samples covered
-    int tested = 0;                  // samples whose coverage was evaluated (bbox part of the tile)
+    int tested = 0;                  // samples whose coverage was evaluated (brute: the bbox part of the tile;
+                                     // hull: the samples inside the bounds, each given the full test)
+    int bound_checks = 0;            // hull, 5D: samples checked against a time bin's polygon
+    int fallbacks = 0;               // hull, 5D: samples the fp32 test left to the double-precision one
     bool full = false;               // every sample of the tile covered
     SampleMask mask;
     uint32_t zmin_key = 0, zmax_key = 0;  // exact bounds of the covered samples' order keys
@@ -125,11 +143,14 @@ inline uint32_t sample_depth_word(const DepthPlane& p, const SamplePattern& pat,
     return encode_depth(fmt, p.eval(sample_x(pat, px, i), sample_y(pat, py, i)));
 }
 
+// pat.tuv(px, py, i), read from the tile's sample table (the same values).
+SampleTUV tables_tuv(SampleTables& tables, int px, int py, int i);
+
 // Either path: the static plane, or the descriptor at the sample's (t, u, v).
 inline uint32_t triangle_sample_word(const TriangleSetup& s, const SamplePattern& pat, DepthFormat fmt,
                                      int px, int py, int i) {
     if (!s.stochastic) return sample_depth_word(s.plane, pat, fmt, px, py, i);
-    SampleTUV q = pat.tuv(px, py, i);
+    SampleTUV q = s.tables ? tables_tuv(*s.tables, px, py, i) : pat.tuv(px, py, i);
     return encode_depth(fmt, s.eval_depth(px, py, sample_x(pat, px, i), sample_y(pat, py, i), q.t, q.u, q.v));
 }
 

@@ -56,6 +56,8 @@ json default_config_json() {
           {"tile_split", c.raster.tile_split},
           {"defocus_coefficients", c.raster.defocus_coefficients},
           {"descriptor_origin", c.raster.descriptor_origin},
+          {"traversal", c.raster.traversal},
+          {"sample_table_mb", c.raster.sample_table_mb},
           {"samples_per_cycle", c.raster.samples_per_cycle},
           {"setup_cycles", c.raster.setup_cycles},
           {"fifo_depth", c.raster.fifo_depth}}},
@@ -299,6 +301,8 @@ Config parse_config(const json& cfg, const std::string& file) {
     if (c.raster.defocus_coefficients != 6 && c.raster.defocus_coefficients != 8)
         throw input_error(file, "raster.defocus_coefficients", "must be 8 or 6");
     c.raster.descriptor_origin = r.s("raster.descriptor_origin", {"screen", "grid8"});
+    c.raster.traversal = r.s("raster.traversal", {"hull", "brute"});
+    c.raster.sample_table_mb = uint32_t(r.u("raster.sample_table_mb", 1, 65536));
     c.raster.samples_per_cycle = uint32_t(r.u("raster.samples_per_cycle", 1, 4096));
     c.raster.setup_cycles = uint32_t(r.u("raster.setup_cycles", 0, 10000));
     c.raster.fifo_depth = uint32_t(r.u("raster.fifo_depth", 1, 4096));

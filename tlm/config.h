@@ -88,6 +88,8 @@ struct Config {
         std::string tile_split = "time";   // how n < spp splits a pixel's samples: time | lens
         uint32_t defocus_coefficients = 8; // 8 (Paper III Eq. 32) or 6 (its addendum, corrected)
         std::string descriptor_origin = "screen";  // screen (Paper III) | grid8 (re-based per 8x8 block)
+        std::string traversal = "hull";    // 5D sample traversal: hull (time-bin bounds, fp32 test) | brute (the reference)
+        uint32_t sample_table_mb = 64;     // hull: byte budget of the per-tile (t, u, v) tables
         uint32_t samples_per_cycle = 16;
         uint32_t setup_cycles = 2;
         uint32_t fifo_depth = 8;

@@ -1,6 +1,7 @@
 #include "tlm/rasterizer.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <stdexcept>
 
 #include "tlm/activity.h"
@@ -21,6 +22,8 @@ Rasterizer::Rasterizer(sc_module_name name, const Config& cfg, const SamplePatte
       setup_time_(cycles(cfg.raster.setup_cycles, cfg.timing.clock_mhz)),
       pipe_(cfg.raster.fifo_depth, 1, cycles(1, cfg.timing.clock_mhz)), debug_stall_(cfg.timing.debug_stall == "rasterizer" ? 1 : cfg.timing.debug_stall == "rasterizer_spin" ? 2 : 0),
       fifo_depth_(cfg.raster.fifo_depth) {
+    if (cfg.raster.traversal == "hull")
+        tables_ = std::make_unique<SampleTables>(pattern_, geo_, size_t(cfg.raster.sample_table_mb) << 20);
     triangles_in.on_receive([this](TriangleTxn& t, sc_time& d) { on_triangle(t, d); });
     if (at_mode_) {
         at_in = std::make_unique<tlm_utils::simple_target_socket<Rasterizer>>("at_in");
@@ -59,7 +62,7 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
     const sc_time started = t - setup_time_;
     ++in_;
     bool sent_any = false;
-    SetupResult res = setup_triangle(txn.tri, geo_, format_, setup, &globals_, defocus6_);
+    SetupResult res = setup_triangle(txn.tri, geo_, format_, setup, &globals_, defocus6_, tables_.get());
     if (res != SetupResult::Ok) {
         switch (res) {
             case SetupResult::Culled: ++culled_; break;
@@ -85,10 +88,20 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
                 }
                 bool hit = rasterize_tile(setup, pattern_, geo_, format_, tx, ty, cov_, g);
                 coverage_tests_ += uint64_t(cov_.tested);
+                bound_checks_ += uint64_t(cov_.bound_checks);
+                coverage_fallbacks_ += uint64_t(cov_.fallbacks);
                 if (!hit) continue;
                 any = true;
                 ++tiles_out_;
                 samples_covered_ += uint64_t(cov_.covered);
+                {   // raster.tiles_hash: what leaves the rasterizer, tile by tile (traversals must agree);
+                    // FNV-1a's step on 64-bit words (bytes would cost ~0.1 us a 16 spp tile)
+                    auto mix = [this](uint64_t w) { tiles_hash_ = (tiles_hash_ ^ w) * 0x100000001b3ull; };
+                    mix(uint64_t(geo_.tile_index(tx, ty, g)) << 32 | uint32_t(cov_.covered));
+                    mix(uint64_t(cov_.zmin_key) << 32 | cov_.zmax_key);
+                    mix(uint64_t(cov_.full));
+                    for (int wi = 0; wi < (geo_.samples_per_tile() + 63) / 64; ++wi) mix(cov_.mask.w[wi]);
+                }
                 TileTxn tile;
                 tile.setup = &setup;
                 tile.cov = &cov_;
@@ -187,8 +200,16 @@ void Rasterizer::report(nlohmann::json& st) const {
     st["raster.triangles_without_samples"] = no_samples_;
     st["raster.tiles_visited"] = tiles_visited_;
     st["raster.tiles_out"] = tiles_out_;
+    {
+        char buf[24];
+        std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(tiles_hash_));
+        st["raster.tiles_hash"] = buf;
+    }
     st["raster.samples_covered"] = samples_covered_;
     st["raster.coverage_tests"] = coverage_tests_;
+    st["raster.bound_checks"] = bound_checks_;            // hull: samples checked against a time bin's polygon
+    st["raster.coverage_fallbacks"] = coverage_fallbacks_;  // hull: fp32 test too close to call, decided in double
+    st["raster.sample_table_builds"] = tables_ ? tables_->builds() : 0;
     // Triangles by the path (depth-function descriptor) they took.
     for (int k = 0; k < kDepthFunctionKinds; ++k)
         st[std::string("raster.triangles_by_function.") + depth_function_name(DepthFunctionKind(k))] = by_kind_[k];

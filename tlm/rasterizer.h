@@ -15,6 +15,7 @@
 #include <tlm_utils/simple_initiator_socket.h>
 #include <tlm_utils/simple_target_socket.h>
 
+#include "rtl_models/sample_table.h"
 #include "tlm/config.h"
 #include "tlm/payloads.h"
 #include "tlm/pipe_socket.h"
@@ -72,6 +73,7 @@ private:
     sc_time out_free_;
     TriangleSetup setup_;
     TileCoverage cov_;
+    std::unique_ptr<SampleTables> tables_;  // raster.traversal=hull: per-tile (t, u, v) tables of the frame
     uint64_t in_ = 0, culled_ = 0, degenerate_ = 0, outside_ = 0, no_samples_ = 0;
     int trace_ = -1;
     int act_fifo_ = -1, act_busy_ = -1;  // Activity signals (series.queue.rasterizer_fifo, VCD)
@@ -79,6 +81,8 @@ private:
     uint32_t fifo_depth_;
     sc_core::sc_event never_;            // what a stalled FIFO waits for
     uint64_t coverage_tests_ = 0, tiles_visited_ = 0, tiles_out_ = 0, samples_covered_ = 0;
+    uint64_t bound_checks_ = 0, coverage_fallbacks_ = 0;
+    uint64_t tiles_hash_ = 0xcbf29ce484222325ull;  // every emitted tile: index, counts, bounds, mask
 };
 
 }  // namespace stochz
