@@ -31,6 +31,17 @@ add_library(stochz_rtl STATIC ${STOCHZ_RTL_SOURCES})
 target_include_directories(stochz_rtl PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(stochz_rtl PUBLIC nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF PkgConfig::STB)
 
+# rtl/: SystemVerilog blocks, Verilated with --sc into sc_modules
+# (docs/VERIFICATION.md). Debian's verilator 5 (scripts/install-deps.sh);
+# its --sc output builds against the same SystemC, C++17.
+find_package(verilator 5 REQUIRED HINTS $ENV{VERILATOR_ROOT} /usr/share/verilator)
+set(STOCHZ_VERILATOR_ARGS -Wall -Wno-DECLFILENAME -Wno-UNUSEDSIGNAL)
+add_library(stochz_vrtl STATIC)
+verilate(stochz_vrtl SYSTEMC PREFIX Vzmask_hiz SOURCES ${CMAKE_SOURCE_DIR}/rtl/zmask_hiz.sv
+         VERILATOR_ARGS ${STOCHZ_VERILATOR_ARGS})
+target_link_libraries(stochz_vrtl PUBLIC PkgConfig::SYSTEMC)
+target_compile_options(stochz_vrtl PRIVATE -w)  # generated code: not ours to warn about
+
 # tlm/: the SystemC modules, the system top and the CLI.
 file(GLOB STOCHZ_TLM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tlm/*.cpp)
 list(REMOVE_ITEM STOCHZ_TLM_SOURCES ${CMAKE_SOURCE_DIR}/tlm/main.cpp)
@@ -38,7 +49,7 @@ add_library(stochz_tlm STATIC ${STOCHZ_TLM_SOURCES})
 target_include_directories(stochz_tlm PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(stochz_tlm PUBLIC SC_INCLUDE_DYNAMIC_PROCESSES
                            STOCHZ_VERSION="${PROJECT_VERSION}")
-target_link_libraries(stochz_tlm PUBLIC stochz_rtl PkgConfig::SYSTEMC)
+target_link_libraries(stochz_tlm PUBLIC stochz_rtl stochz_vrtl PkgConfig::SYSTEMC)
 
 add_executable(stochz tlm/main.cpp)
 target_link_libraries(stochz PRIVATE stochz_tlm)

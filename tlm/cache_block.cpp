@@ -59,6 +59,7 @@ bool CacheBlock::peek(uint64_t addr, uint8_t* sector) const {
 }
 
 void CacheBlock::drop(uint64_t addr) {
+    if (drop_observer_) drop_observer_(addr);  // capture / replay tap (tlm/capture.h)
     CacheModel::Slot slot;
     if (!model_.find(addr, slot)) return;
     model_.invalidate(slot);

@@ -78,6 +78,8 @@ public:
         return memory_access(tlm::TLM_WRITE_COMMAND, addr, data, at);
     }
     uint64_t dropped() const { return dropped_; }
+    // Told of every drop() call before it acts (the capture tap of the codec's drops, tlm/capture.h).
+    void set_drop_observer(std::function<void(uint64_t addr)> f) { drop_observer_ = std::move(f); }
     // timing.mode=at: record each access (and flushed line) for the AT cache `id` (tlm/at_job.h).
     void set_at_id(AtCacheId id) { at_id_ = id; }
 
@@ -102,6 +104,7 @@ private:
     bool whole_line_memory_ = false;
     EvictHook evict_hook_;
     EvictListener evict_listener_;
+    std::function<void(uint64_t)> drop_observer_;
     tlm::tlm_generic_payload mem_gp_;
     AtCacheId at_id_ = AtCacheId::None;
     AtRecorder* recorder() const { return at_id_ == AtCacheId::None ? nullptr : AtRecorder::active(); }

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <stdexcept>
 #include <iostream>
 #include <string>
@@ -15,6 +16,8 @@
 #include "tlm/config.h"
 #include "tlm/outputs.h"
 #include "tlm/bench.h"
+#include "tlm/capture.h"
+#include "tlm/replay.h"
 #include "tlm/system.h"
 #include "tlm/watchdog.h"
 
@@ -26,6 +29,8 @@ const char* kUsage =
     "usage:\n"
     "  stochz run   [--scene FILE] [--config FILE] [--preset NAME] [--set key.path=value ...]\n"
     "               [--out DIR] [--trace vcd|perfetto] [--images] [--dump triangles,samples] [--quiet]\n"
+    "               [--capture LINK[,LINK...]|all]\n"
+    "  stochz replay --capture DIR|FILE --block NAME [--out DIR] [--set key.path=value ...] [--ignore-times]\n"
     "  stochz bench [--scene FILE] [--quanta 10,100,1000,10000] [--out DIR] [--config FILE] [--preset NAME]\n"
     "               [--set key.path=value ...]\n"
     "  stochz presets\n"
@@ -34,7 +39,9 @@ const char* kUsage =
 
 struct Args {
     std::string cmd, scene, config, preset, out = "out", trace, quanta;
-    std::vector<std::string> sets;
+    std::vector<std::string> sets, capture;
+    std::string capture_path, block;
+    bool ignore_times = false;
     bool images = false, quiet = false, dump_triangles = false, dump_samples = false;
 };
 
@@ -56,6 +63,20 @@ Args parse_args(int argc, char** argv) {
         else if (k == "--trace") a.trace = value();
         else if (k == "--quanta" && a.cmd == "bench") a.quanta = value();
         else if (k == "--images") a.images = true;
+        else if (k == "--capture" && a.cmd == "replay") a.capture_path = value();
+        else if (k == "--capture") {
+            std::string v = value();
+            size_t s = 0;
+            while (s <= v.size()) {
+                size_t c = v.find(',', s);
+                std::string item = v.substr(s, c == std::string::npos ? std::string::npos : c - s);
+                if (item.empty()) throw input_error("command line", "--capture", "empty link name in \"" + v + "\"");
+                a.capture.push_back(item);
+                if (c == std::string::npos) break;
+                s = c + 1;
+            }
+        } else if (k == "--block" && a.cmd == "replay") a.block = value();
+        else if (k == "--ignore-times" && a.cmd == "replay") a.ignore_times = true;
         else if (k == "--quiet") a.quiet = true;
         else if (k == "--dump") {
             std::string v = value();
@@ -131,6 +152,21 @@ int cmd_run(const Args& a) {
     opt.progress = !a.quiet && ::isatty(2);
     if (a.trace == "perfetto") opt.trace_max_events = 2000000;
     if (a.trace == "vcd") opt.vcd_max_events = 8000000;
+    // --capture: the files are written beside --out while the frame runs and
+    // moved to OUT/capture/ once everything else is in place (tlm/capture.h).
+    std::string staging;
+    if (!a.capture.empty()) {
+        check_capture_supported(in.cfg);
+        std::filesystem::path out(a.out);
+        staging = (out.parent_path() / (out.filename().string() + ".capture-partial-" + std::to_string(::getpid()))).string();
+        std::filesystem::remove_all(staging);
+        opt.capture_dir = staging;
+        opt.capture_links = a.capture;
+    }
+    struct Cleanup {
+        std::string dir;
+        ~Cleanup() { if (!dir.empty()) { std::error_code ec; std::filesystem::remove_all(dir, ec); } }
+    } cleanup{staging};
     FrameResult r = run_frame(in.scene, in.cfg, in.resolved, opt);
     OutputOptions o;
     o.dir = a.out;
@@ -139,6 +175,11 @@ int cmd_run(const Args& a) {
     o.dump_samples = a.dump_samples;
     o.trace = a.trace == "perfetto";
     write_outputs(o, in.scene, in.cfg, r);
+    if (!staging.empty()) {
+        const std::filesystem::path dst = std::filesystem::path(a.out) / "capture";
+        std::filesystem::remove_all(dst);
+        std::filesystem::rename(staging, dst);
+    }
     if (a.trace == "vcd") {
         FILE* f = std::fopen((a.out + "/trace.vcd").c_str(), "wb");
         if (!f || std::fwrite(r.vcd.data(), 1, r.vcd.size(), f) != r.vcd.size() || std::fclose(f) != 0)
@@ -175,6 +216,18 @@ int cli_main(int argc, char** argv) {
             return 0;
         }
         if (a.cmd == "run") return cmd_run(a);
+        if (a.cmd == "replay") {
+            if (a.capture_path.empty()) throw input_error("command line", "--capture", "replay needs --capture DIR|FILE");
+            if (a.block.empty()) throw input_error("command line", "--block", "replay needs --block NAME");
+            ReplayOptions ro;
+            ro.capture = a.capture_path;
+            ro.block = a.block;
+            ro.out = a.out == "out" ? std::string() : a.out;
+            ro.sets = a.sets;
+            ro.ignore_times = a.ignore_times;
+            ro.quiet = a.quiet;
+            return cmd_replay(ro);
+        }
         if (a.cmd == "bench") {
             BenchArgs b;
             b.scene = a.scene;

@@ -39,6 +39,7 @@
 #include "rtl_models/raster_core.h"
 #include "rtl_models/sample_pattern.h"
 #include "rtl_models/tile_table.h"
+#include "tlm/codec_port.h"
 #include "tlm/config.h"
 #include "tlm/memory_map.h"
 #include "tlm/timing.h"
@@ -47,7 +48,7 @@ namespace stochz {
 
 class CacheBlock;
 
-class CodecUnit : public sc_core::sc_module {
+class CodecUnit : public sc_core::sc_module, public CodecPort {
 public:
     enum class Placement { None, Pre, Post, Hybrid };
 
@@ -63,29 +64,24 @@ public:
     // "none" for RAW: nothing is compressed anywhere.
     const char* placement() const;
     bool pre_cache() const { return placement_ == Placement::Pre || placement_ == Placement::Hybrid; }
-    bool needs_functions() const { return codec_->needs_functions(); }
+    bool needs_functions() const override { return codec_->needs_functions(); }
     // Pre/hybrid: the depth cache (stale lines of a shrunk tile are dropped;
     // hybrid installs its eviction hook there).
     void attach_depth_cache(CacheBlock* cache);
 
-    // A tile as the depth unit holds it between load and store.
-    struct Tile {
-        uint32_t* words = nullptr;    // samples_per_tile words, tile order
-        TileFunctions* fns = nullptr; // function codecs only
-        bool refs_valid = false;      // depth offset: the references it was decoded with
-        uint32_t ref_lo = 0, ref_hi = 0;
-    };
+    // A tile as the depth unit holds it between load and store (tlm/codec_port.h).
+    using Tile = CodecPort::Tile;
     // Pre-cache: reads the h.lines compressed lines of `tile` through the
     // depth cache from `at`, decompresses; returns when the words are ready.
-    sc_time load(uint32_t tile, const TileHeader& h, Tile& t, const sc_time& at);
+    sc_time load(uint32_t tile, const TileHeader& h, Tile& t, const sc_time& at) override;
     // Pre-cache (and post-cache eviction): compresses the tile from `at` and
     // writes its lines (RAW if no mode fits); `now` is the new header.
     sc_time store(uint32_t tile, const TileHeader& old, Tile& t, const RefHint* hint, const sc_time& at,
-                  TileHeader& now);
+                  TileHeader& now) override;
     // The depth unit works on `tile` from its header read to its header write:
     // the hybrid eviction hook leaves that tile alone meanwhile.
-    void begin_tile(uint32_t tile) { busy_tile_ = int64_t(tile); }
-    void end_tile() { busy_tile_ = -1; }
+    void begin_tile(uint32_t tile) override { busy_tile_ = int64_t(tile); }
+    void end_tile() override { busy_tile_ = -1; }
 
     // Post-cache function codecs (Paper I: "we performed the compression
     // pre-cache, but reserved enough cache lines to keep the tile data
@@ -96,7 +92,7 @@ public:
     bool post_functions() const { return placement_ == Placement::Post && codec_->needs_functions(); }
     // f == nullptr: the samples were written by the shader's depth output,
     // not by any function (they can no longer be function-encoded).
-    void merge_function(uint32_t tile, const StoredFunction* f, const uint8_t* written);
+    void merge_function(uint32_t tile, const StoredFunction* f, const uint8_t* written) override;
 
     // Untimed decode of a tile from `lines` (its stored lines), for readback
     // and debug; false on a malformed tile.

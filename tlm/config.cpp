@@ -23,7 +23,7 @@ json default_config_json() {
                  {"zmask_layers", c.hiz.zmask_layers}, {"zmask_samples", c.hiz.zmask_samples},
                  {"feedback_latency_ns", c.hiz.feedback_latency_ns},
                  {"feedback_delay_tiles", c.hiz.feedback_delay_tiles},
-                 {"feedback_trigger", c.hiz.feedback_trigger}}},
+                 {"feedback_trigger", c.hiz.feedback_trigger}, {"core", c.hiz.core}}},
         {"codec",
          {{"name", c.codec.name},
           {"placement", c.codec.placement},
@@ -228,6 +228,10 @@ Config parse_config(const json& cfg, const std::string& file) {
                           "eviction is only used by hiz.algorithm=feedback or instant_feedback (got " + c.hiz.algorithm + ")");
     if (c.hiz.algorithm == "packed_zmask" && c.hiz.zmask_layers != 2)
         throw input_error(file, "hiz.zmask_layers", "PACKED ZMASK has two layers (its 128-bit tile has room for three values)");
+    c.hiz.core = r.s("hiz.core", {"cpp", "rtl"});
+    if (c.hiz.core == "rtl" && c.hiz.algorithm != "zmask")
+        throw input_error(file, "hiz.core", "rtl implements the ZMASK test and update only (hiz.algorithm=zmask, got " +
+                                                c.hiz.algorithm + ")");
     c.hiz.zmask_samples = uint32_t(r.u("hiz.zmask_samples", 16, 128));
     if (!pow2(c.hiz.zmask_samples)) throw input_error(file, "hiz.zmask_samples", "must be 16, 32, 64 or 128");
     c.codec.placement = r.s("codec.placement", {"pre", "post", "hybrid"});
@@ -280,6 +284,8 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.memory.page_policy = r.s("memory.page_policy", {"open", "closed"});
     c.memory.bus_queue_depth = uint32_t(r.u("memory.bus_queue_depth", 0, 4096));
     c.timing.mode = r.s("timing.mode", {"functional", "lt", "at"});
+    if (c.hiz.core == "rtl" && c.timing.mode == "at")  // the RTL runs in delta cycles inside the HiZ call (LT)
+        throw input_error(file, "hiz.core", "rtl with timing.mode=at is not implemented (use lt or functional)");
     c.timing.quantum_ns = r.f("timing.quantum_ns", 0.0, 1e9, true);
     c.timing.clock_mhz = r.f("timing.clock_mhz", 0.0, 1e5, true);
     c.timing.allow_large_quantum = r.at("timing.allow_large_quantum").get<bool>();

@@ -31,6 +31,7 @@ struct Config {
         double feedback_latency_ns = 100.0; // feedback: extra delay of a zmax message on its way to HiZ
         uint64_t feedback_delay_tiles = 0;  // feedback: then waits until this many more tiles passed HiZ (Paper IV Fig. 7 FIFO)
         std::string feedback_trigger = "update";  // feedback: a message per tile update | per depth-cache eviction of the tile
+        std::string core = "cpp";  // ZMASK test and update: cpp (rtl_models/hiz_zmask) | rtl (Verilated rtl/zmask_hiz.sv, tlm/hiz_zmask_rtl.h)
     } hiz;
     struct Codec {
         std::string name = "raw";          // raw | depth_offset | plane | combined | anchor | aham11 | aham11_do | gpe

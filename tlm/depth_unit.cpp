@@ -38,13 +38,13 @@ sc_time DepthUnit::line_access(tlm_utils::simple_initiator_socket<DepthUnit>& po
     return stochz::line_access(port, gp_, cmd, addr, data, at, timed_, name());
 }
 
-void DepthUnit::attach_codec(CodecUnit* codec) {
+void DepthUnit::attach_codec(CodecPort* codec) {
     codec_ = codec;
     if (codec_->needs_functions()) fns_ = std::make_unique<TileFunctions>();
     before_.resize(words_.size());
 }
 
-void DepthUnit::attach_post_function_codec(CodecUnit* codec) {
+void DepthUnit::attach_post_function_codec(CodecPort* codec) {
     post_fn_codec_ = codec;
     before_.resize(words_.size());
     written_mask_.resize(words_.size());

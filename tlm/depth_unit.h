@@ -35,7 +35,7 @@
 
 namespace stochz {
 
-class CodecUnit;
+class CodecPort;
 class AtDepthStage;
 
 class DepthUnit : public sc_core::sc_module {
@@ -57,9 +57,9 @@ public:
     struct TileTiming { uint32_t tile_index, triangle_id; sc_time issue, done; };
     void record_timing(std::vector<TileTiming>* log) { timing_log_ = log; }
     // Pre-cache or hybrid placement: compressed tiles go through `codec`.
-    void attach_codec(CodecUnit* codec);
+    void attach_codec(CodecPort* codec);
     // Post-cache function codec: each triangle's function is merged at the codec.
-    void attach_post_function_codec(CodecUnit* codec);
+    void attach_post_function_codec(CodecPort* codec);
     // hiz.feedback_trigger=eviction: the depth cache evicted the line at
     // [line_addr, +line_bytes) at `at`; each depth tile in it that was written
     // since its last message sends its exact bounds to HiZ now.
@@ -107,8 +107,8 @@ private:
     uint64_t header_reads_ = 0, header_writes_ = 0, interlock_stalls_ = 0;
     // Pre-cache codec.
     AtDepthStage* at_ = nullptr;
-    CodecUnit* codec_ = nullptr;
-    CodecUnit* post_fn_codec_ = nullptr;
+    CodecPort* codec_ = nullptr;         // CodecUnit, or a capture / replay stand-in (tlm/codec_port.h)
+    CodecPort* post_fn_codec_ = nullptr;
     std::vector<uint8_t> written_mask_;
     std::unique_ptr<TileFunctions> fns_;
     std::vector<uint32_t> before_;

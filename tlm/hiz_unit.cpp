@@ -58,6 +58,7 @@ HizUnit::HizUnit(sc_module_name name, const Config& cfg, const MemoryMap& map)
     if (zmask_) {
         sub_cov_.resize(samples_per_tile_ / uint32_t(zn_));
         sub_entry_.resize(samples_per_tile_ / uint32_t(zn_));
+        sub_upd_.resize(samples_per_tile_ / uint32_t(zn_));
     }
     if (timed_ && TraceRecorder::active()) trace_ = TraceRecorder::active()->track(this->name());
     tiles_in.on_receive([this](TileTxn& t, sc_time& d) { on_tile(t, d); });
@@ -124,7 +125,7 @@ void HizUnit::on_tile(TileTxn& t, sc_time& delay) {
             }
         }
     }
-    if (timed_) at += latency_;
+    if (timed_) at += zcore_ && zmask_ ? zcore_time_ : latency_;  // hiz.core=rtl: the RTL's own cycles
     else if (rec) rec->barrier(AtResource::None, latency_);
     dec = legal_decision(rules_of(t), dec);  // fragment shader: no cull with side effects / depth output
     t.decision = dec;
@@ -170,6 +171,7 @@ CoarseDecision HizUnit::zmask_tile(const TileTxn& t, sc_time& at) {
     const HizTileView v = hiz_view(rules, format_, c.zmin_key, c.zmax_key, c.full);
     bool all_cull = true, all_pass = true, any = false;
     sc_time ready = at;
+    zcore_time_ = SC_ZERO_TIME;
     for (int k = 0; k < K; ++k) {
         ZMaskSamples m;
         for (int i = 0; i < N; ++i)
@@ -178,17 +180,24 @@ CoarseDecision HizUnit::zmask_tile(const TileTxn& t, sc_time& at) {
         if (m.none()) continue;
         any = true;
         sub_entry_[size_t(k)] = load_sub(t.tile_index, k, ready, at);
-        ZMaskTestResult r = zmask_coarse_test(s.state.compare, sub_entry_[size_t(k)], m, v.zmin_key, v.zmax_key);
-        all_cull = all_cull && r.decision == CoarseDecision::Cull;
-        all_pass = all_pass && r.decision == CoarseDecision::Pass;
+        CoarseDecision d;
+        if (zcore_) {  // hiz.core=rtl: test and update in one operation of the core
+            zcore_time_ += zcore_->run(s.state.compare, s.state.depth_write, rules.full_cover_update, sub_entry_[size_t(k)],
+                                       m, v.zmin_key, v.zmax_key, d, sub_upd_[size_t(k)]);
+        } else {
+            d = zmask_coarse_test(s.state.compare, sub_entry_[size_t(k)], m, v.zmin_key, v.zmax_key).decision;
+        }
+        all_cull = all_cull && d == CoarseDecision::Cull;
+        all_pass = all_pass && d == CoarseDecision::Pass;
     }
     at = ready;
     if (!any || all_cull) return CoarseDecision::Cull;
     for (int k = 0; k < K; ++k) {
         if (sub_cov_[size_t(k)].none()) continue;
         ZMaskEntry u = sub_entry_[size_t(k)];
-        zmask_update_rules(rules, s.state.compare, s.state.depth_write, u, sub_cov_[size_t(k)], v.zmin_key,
-                           v.zmax_key);
+        if (zcore_) u = sub_upd_[size_t(k)];
+        else zmask_update_rules(rules, s.state.compare, s.state.depth_write, u, sub_cov_[size_t(k)], v.zmin_key,
+                                v.zmax_key);
         direction_switches_ += u.dir != sub_entry_[size_t(k)].dir;
         if (same_entry(u, sub_entry_[size_t(k)])) continue;
         ++updates_;

@@ -58,6 +58,17 @@ namespace stochz {
 
 class AtHizStage;
 
+// A ZMASK core in place of the C++ one (hiz.core=rtl, tlm/hiz_zmask_rtl.h):
+// one operation tests entry `e` of one ZMASK tile (Listing 1) and computes
+// its update (Listings 3-4 under the draw's rules); returns the time it took.
+class ZMaskCore {
+public:
+    virtual ~ZMaskCore() = default;
+    virtual sc_core::sc_time run(CompareFunc f, bool depth_write, bool full_cover_update, const ZMaskEntry& e,
+                                 const ZMaskSamples& covered, uint32_t lo, uint32_t hi, CoarseDecision& decision,
+                                 ZMaskEntry& updated) = 0;
+};
+
 struct CoarseDecisionRecord {
     uint32_t triangle_id, tile_index;
     CoarseDecision decision;
@@ -107,6 +118,9 @@ public:
 
     // Record every coarse decision (for the conservativeness checker).
     void record_decisions(std::vector<CoarseDecisionRecord>* log) { log_ = log; }
+    // hiz.core=rtl: ZMASK tiles go through `core`; the time its operations
+    // take is the HiZ latency of the tile (instead of hiz.latency_cycles).
+    void attach_zmask_core(ZMaskCore* core) { zcore_ = core; }
     // timing.mode=at: `stage` calls on_tile_at as each tile issues; the test
     // runs then and its coarse-entry accesses become the stage's job.
     void attach_at(AtHizStage* stage) { at_ = stage; }
@@ -181,6 +195,9 @@ private:
     bool timed_;
     std::vector<ZMaskSamples> sub_cov_;
     std::vector<ZMaskEntry> sub_entry_;
+    ZMaskCore* zcore_ = nullptr;      // hiz.core=rtl
+    std::vector<ZMaskEntry> sub_upd_;  // its updated entries
+    sc_core::sc_time zcore_time_;      // its operations' time for the current tile
     DepthFormat format_;
     uint32_t samples_per_tile_;
     MemoryMap map_;

@@ -15,10 +15,12 @@
 #include "tlm/at_cache.h"
 #include "tlm/at_pipeline.h"
 #include "tlm/cache_block.h"
+#include "tlm/capture.h"
 #include "tlm/codec_unit.h"
 #include "tlm/depth_unit.h"
 #include "tlm/fragment_shader.h"
 #include "tlm/frontend.h"
+#include "tlm/hiz_zmask_rtl.h"
 #include "tlm/line_access.h"
 #include "tlm/memory.h"
 #include "tlm/rasterizer.h"
@@ -71,9 +73,6 @@ nlohmann::json nest_dotted(const nlohmann::json& flat) {
     return out;
 }
 
-namespace {
-
-// Top module: owns every block and the bindings.
 // Coarse-buffer bytes a depth tile (the HiZ unit owns the layout of each algorithm).
 uint64_t hiz_bytes_per_tile(const Config& cfg, const TileGeometry&) { return HizUnit::coarse_bytes_per_tile(cfg); }
 
@@ -97,6 +96,11 @@ std::unique_ptr<Memory> make_memory(const Config& cfg, const MemoryMap& map) {
     d.policy = cfg.memory.page_policy == "closed" ? DramPagePolicy::Closed : DramPagePolicy::Open;
     return std::make_unique<Memory>("memory", map.end, d, cfg.lt());
 }
+
+namespace {
+
+// Top module: owns every block and the bindings (through the capture taps
+// when links are captured, tlm/capture.h).
 
 struct Top : sc_module {
     TileGeometry geo;
@@ -126,8 +130,10 @@ struct Top : sc_module {
     std::unique_ptr<AtHizStage> at_hiz;
     std::unique_ptr<AtDepthStage> at_depth;
     AtJob flush_job;
+    Capture* capture;  // --capture: links are bound through its taps (null: bound directly)
+    std::unique_ptr<ZMaskCore> zmask_rtl;  // hiz.core=rtl: the Verilated ZMASK core (tlm/hiz_zmask_rtl.h)
 
-    Top(sc_module_name n, const Scene& scene, const Config& cfg, const TileGeometry& g)
+    Top(sc_module_name n, const Scene& scene, const Config& cfg, const TileGeometry& g, Capture* cap = nullptr)
         : sc_module(n), geo(g), map(g, hiz_bytes_per_tile(cfg, g)), pattern(int(cfg.scene.spp), cfg.scene.seed),
           globals(frame_depth_globals(scene, cfg)),
           memory_ptr(make_memory(cfg, map)), memory(*memory_ptr),
@@ -153,40 +159,47 @@ struct Top : sc_module {
                        o << "frontend sent " << frontend.sent() << " triangles (scene: " << total
                          << " source triangles), bus moved " << bus.transactions() << " transactions";
                        return o.str();
-                   }) {
-        frontend.triangles_out.bind(raster.triangles_in);
-        raster.tiles_out.bind(hiz.tiles_in);
-        hiz.tiles_out.bind(shader.tiles_in);  // fragment shader between HiZ and the depth unit
-        shader.tiles_out.bind(depth_unit.tiles_in);
+                   }),
+          capture(cap) {
+        bind_pipe(cap, "frontend-rasterizer", frontend.triangles_out, raster.triangles_in);
+        bind_pipe(cap, "rasterizer-hiz", raster.tiles_out, hiz.tiles_in);
+        bind_pipe(cap, "hiz-fragment_shader", hiz.tiles_out, shader.tiles_in);  // fragment shader between HiZ and the depth unit
+        bind_pipe(cap, "fragment_shader-depth_unit", shader.tiles_out, depth_unit.tiles_in);
         hiz.set_shader_states(&shaders);
-        depth_unit.feedback_out.bind(hiz.feedback_in);
-        hiz.to_cache.bind(hiz_cache.target);
-        depth_unit.to_depth_cache.bind(depth_cache.target);
-        depth_unit.to_tile_table.bind(tile_table_cache.target);
+        if (cfg.hiz.core == "rtl") zmask_rtl = attach_rtl_zmask_core(hiz, cfg);
+        bind_pipe(cap, "depth_unit-hiz", depth_unit.feedback_out, hiz.feedback_in);
+        bind_line(cap, "hiz-hiz_cache", hiz.to_cache, hiz_cache.target);
+        bind_line(cap, "depth_unit-depth_cache", depth_unit.to_depth_cache, depth_cache.target);
+        bind_line(cap, "depth_unit-tile_table_cache", depth_unit.to_tile_table, tile_table_cache.target);
         if (cfg.hiz.feedback_trigger == "eviction")
             depth_cache.set_evict_listener([this](uint64_t addr, uint32_t bytes, const sc_time& at) {
+                if (capture) return capture->evict(addr, bytes, at, [&] { depth_unit.on_depth_evict(addr, bytes, at); });
                 depth_unit.on_depth_evict(addr, bytes, at);
             });
         // The codec's placement (tlm/codec_unit.h): below the depth cache
         // (none, post) or between the depth unit and the cache (pre, hybrid).
         if (codec.pre_cache()) {
-            codec.to_memory.bind(depth_cache.target);
-            depth_cache.to_memory.bind(bus.clients);
+            bind_line(cap, "codec-depth_cache", codec.to_memory, depth_cache.target);
+            bind_line(cap, "depth_cache-bus", depth_cache.to_memory, bus.clients);
             codec.attach_depth_cache(&depth_cache);
-            depth_unit.attach_codec(&codec);
+            if (cap) cap->observe_drops(depth_cache);
+            depth_unit.attach_codec(cap ? cap->codec_port(&codec) : &codec);
         } else {
-            depth_cache.to_memory.bind(codec.from_cache);
-            codec.to_memory.bind(bus.clients);
+            bind_line(cap, "depth_cache-codec", depth_cache.to_memory, codec.from_cache);
+            bind_line(cap, "codec-bus", codec.to_memory, bus.clients);
             if (codec.placement_kind() == CodecUnit::Placement::Post) depth_cache.set_whole_line_memory(true);
-            if (codec.post_functions()) depth_unit.attach_post_function_codec(&codec);
+            if (codec.post_functions()) depth_unit.attach_post_function_codec(cap ? cap->codec_port(&codec) : &codec);
         }
-        if (cfg.codec.compressing()) codec.to_tile_table.bind(tile_table_cache.target);
-        hiz_cache.to_memory.bind(bus.clients);
-        tile_table_cache.to_memory.bind(bus.clients);
-        bus.to_memory.bind(memory.target);
+        if (cfg.codec.compressing()) bind_line(cap, "codec-tile_table_cache", codec.to_tile_table, tile_table_cache.target);
+        bind_line(cap, "hiz_cache-bus", hiz_cache.to_memory, bus.clients);
+        bind_line(cap, "tile_table_cache-bus", tile_table_cache.to_memory, bus.clients);
+        bind_line(cap, "bus-memory", bus.to_memory, memory.target);
         if (cfg.lt() && memory.dram()) {  // posted writes reach the DRAM model when the bus places them
             memory.set_deferred_write_timing(true);
-            bus.set_write_timing([this](uint64_t addr, const sc_time& at) { memory.write_timing(addr, at); });
+            bus.set_write_timing([this](uint64_t addr, const sc_time& at) {
+                if (capture) return capture->write_timing(addr, at, [&] { memory.write_timing(addr, at); });
+                memory.write_timing(addr, at);
+            });
         }
         fast_clear(cfg);
         hiz.set_cache_residency([this](uint64_t a) { CacheModel::Slot sl; return hiz_cache.model().find(a, sl); });
@@ -204,10 +217,10 @@ struct Top : sc_module {
         frontend.on_frame_end = [this](const sc_time& at) {
             sc_time t = max_t(at, max_t(depth_unit.last_retire(), max_t(hiz.last_retire(), raster.last_retire())));
             t = max_t(t, shader.last_retire());  // fragment shader
-            sc_time end = depth_cache.flush(t);
-            end = max_t(end, hiz_cache.flush(t));
-            end = max_t(end, tile_table_cache.flush(t));
-            end = max_t(end, bus.finish());  // the posted writes still waiting for their slots
+            sc_time end = flush(depth_cache, "top-depth_cache", t);
+            end = max_t(end, flush(hiz_cache, "top-hiz_cache", t));
+            end = max_t(end, flush(tile_table_cache, "top-tile_table_cache", t));
+            end = max_t(end, capture ? capture->finish(bus) : bus.finish());  // the posted writes still waiting for their slots
             drain_tile_log();
             watchdog.frame_done();
             return end;
@@ -224,6 +237,11 @@ struct Top : sc_module {
             }
         }
         if (cfg.at()) build_at(cfg, g);
+        if (capture) capture->start(memory.data(), map);
+    }
+
+    sc_time flush(CacheBlock& c, const char* link, const sc_time& t) {
+        return capture ? capture->flush(link, c, t) : c.flush(t);
     }
 
     // timing.mode=at: the AT blocks beside the functional ones.
@@ -362,7 +380,11 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     r.width = geo.width;
     r.height = geo.height;
     r.spp = geo.spp;
-    auto top = std::make_unique<Top>("stochz", scene, cfg, geo);
+    std::unique_ptr<Capture> capture;
+    if (!opt.capture_dir.empty())
+        capture = std::make_unique<Capture>(opt.capture_dir, opt.capture_links, cfg, resolved, scene, geo,
+                                            frame_depth_globals(scene, cfg));
+    auto top = std::make_unique<Top>("stochz", scene, cfg, geo, capture.get());
     AtRecorder::set_active(top->at_rec.get());
     if (opt.keep_triangles) top->frontend.keep_triangles(&r.triangles);
     if (opt.record_decisions) top->hiz.record_decisions(&r.decisions);
@@ -383,6 +405,7 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
         (void)top.release();  // its front-end thread is still suspended inside a block: never destroy it
         throw StallError(m);
     }
+    if (capture) capture->close();
     if (trace) r.trace_json = trace->json();
     if (activity && opt.vcd_max_events) r.vcd = activity->vcd();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -469,6 +492,11 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     top->bus.report(flat);
     top->memory.report(flat);
     top->report_at(flat);
+    if (capture) {
+        flat["capture.links"] = capture->recorded_links();
+        flat["capture.records"] = capture->records();
+        flat["capture.bytes"] = capture->bytes();
+    }
     if (activity) activity->report(flat);
     struct rusage ru;
     if (getrusage(RUSAGE_SELF, &ru) == 0) flat["frame.peak_rss_kb"] = uint64_t(ru.ru_maxrss);  // Linux: kB

@@ -14,6 +14,7 @@
 // SystemC elaborates once a process: call run_frame at most once. A frame
 // that stops making progress throws StallError (tlm/watchdog.h).
 #pragma once
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -23,10 +24,16 @@
 #include "rtl_models/triangle.h"
 #include "tlm/config.h"
 #include "tlm/hiz_unit.h"
+#include "tlm/memory_map.h"
 
 namespace stochz {
 
+class Memory;
+
 struct RunOptions {
+    // --capture: record these links ("all": every one) into capture_dir (tlm/capture.h).
+    std::vector<std::string> capture_links;
+    std::string capture_dir;
     bool keep_triangles = false;
     bool record_decisions = false;
     bool progress = false;
@@ -58,6 +65,13 @@ TileGeometry make_tile_geometry(const Config& cfg, int width, int height);
 
 // The depth-function constants of a frame (camera, lens, format, descriptor origin).
 DepthGlobals frame_depth_globals(const Scene& scene, const Config& cfg);
+
+// The blocks as the system top builds them (also the replay harness, tlm/replay.h):
+// the memory model of memory.model, the depth cache of the codec placement
+// (post-cache: a line is a whole tile), the coarse-buffer bytes of a tile.
+std::unique_ptr<Memory> make_memory(const Config& cfg, const MemoryMap& map);
+CacheConfig depth_cache_config(const Config& cfg, const TileGeometry& g);
+uint64_t hiz_bytes_per_tile(const Config& cfg, const TileGeometry& g);
 
 // Applies scene.width/height overrides from the config.
 Scene resolve_scene_size(Scene s, const Config& cfg);
