@@ -2,7 +2,8 @@
 # Installs the Debian packages stochz builds and tests with, if any is missing.
 set -euo pipefail
 PKGS=(cmake ninja-build g++ pkg-config libsystemc-dev libglm-dev libgtest-dev libtinygltf-dev
-      nlohmann-json3-dev libstb-dev libbenchmark-dev assimp-testmodels)
+      nlohmann-json3-dev libstb-dev libbenchmark-dev assimp-testmodels
+      verilator)  # rtl/: Verilated with --sc (docs/VERIFICATION.md)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -42,12 +42,13 @@ ZmaskRtlAdapter<V>::ZmaskRtlAdapter(sc_core::sc_module_name name, double clock_m
     rtl_.out_sel1(out_sel1_);
 }
 
-// One clock level; two delta cycles let the RTL evaluate the edge and its
-// outputs reach the signals the adapter reads.
+// One clock level, one delta cycle: the RTL's method runs on the edge in the
+// next delta (SystemC evaluates methods before threads), and its registered
+// outputs reach their signals in that delta's update, so they are read after
+// the following edge (they only change on rising edges).
 template <class V>
 void ZmaskRtlAdapter<V>::edge(bool level) {
     clk_.write(level);
-    sc_core::wait(sc_core::SC_ZERO_TIME);
     sc_core::wait(sc_core::SC_ZERO_TIME);
 }
 
@@ -78,14 +79,13 @@ sc_core::sc_time ZmaskRtlAdapter<V>::run(CompareFunc f, bool depth_write, bool f
     in_lo_.write(lo);
     in_hi_.write(hi);
     in_valid_.write(true);
-    edge(false);  // inputs settle with the clock low
     if (!in_ready_.read()) SC_REPORT_FATAL(name(), "the ZMASK RTL is not ready for a new operation");
     uint64_t n = 0;
     for (;;) {
-        edge(true);  // rising edge: the RTL takes the operation (first) or advances
+        edge(true);  // rising edge: the RTL takes the operation (first; inputs change with it) or advances
         ++n;
         in_valid_.write(false);
-        edge(false);
+        edge(false);  // the outputs of that rising edge are readable now
         if (out_valid_.read()) break;
         if (n > 64) SC_REPORT_FATAL(name(), "the ZMASK RTL gave no result within 64 cycles");
     }
