@@ -105,9 +105,13 @@ void Writer::write(const Record& r) {
         last_now_ = r.now;
         ++count_;
     }
-    Bytes len;
-    Enc{len}.u(buf_.size());
-    put(len.data(), len.size());
+    uint8_t len[10];
+    size_t k = 0;
+    for (uint64_t v = buf_.size(); ; v >>= 7) {
+        len[k++] = uint8_t(v & 0x7f) | (v >= 0x80 ? 0x80 : 0);
+        if (v < 0x80) break;
+    }
+    put(len, k);
     put(buf_.data(), buf_.size());
 }
 

@@ -120,57 +120,68 @@ struct Field {
 };
 using Fields = std::vector<Field>;
 
+// Field names: a plain string, or pieces that only List puts together
+// (encoding and decoding never build a name).
+struct Idx { const char* n; int i; int j = -1; };                // n[i] or n[i][j]
+struct Cat { const char* a; const char* b; };                     // a b
+struct CatIdx { const char* a; const char* b; int i; };           // a b [i]
+struct Member { const char* a; int i; const char* m; };           // a[i].m
+inline std::string name_of(const char* n) { return n; }
+inline std::string name_of(const Idx& x) {
+    return std::string(x.n) + "[" + std::to_string(x.i) + "]" + (x.j >= 0 ? "[" + std::to_string(x.j) + "]" : "");
+}
+inline std::string name_of(const Cat& x) { return std::string(x.a) + x.b; }
+inline std::string name_of(const CatIdx& x) { return std::string(x.a) + x.b + "[" + std::to_string(x.i) + "]"; }
+inline std::string name_of(const Member& x) { return std::string(x.a) + "[" + std::to_string(x.i) + "]." + x.m; }
+
 struct Put {
     Enc e;
-    template <class T> void u(const char*, const T& v) { e.u(uint64_t(v)); }
-    template <class T> void s(const char*, const T& v) { e.s(int64_t(v)); }
-    void f32(const char*, const float& v) { e.f32(v); }
-    void f64(const char*, const double& v) { e.f64(v); }
-    void time(const char*, const uint64_t& v) { e.u(v); }
-    void flag(const char*, const bool& v) { e.u(v ? 1 : 0); }
-    void words(const char*, const uint32_t* w, size_t n) { e.raw(w, n * 4); }
-    void bytes(const char*, const uint8_t* p, size_t n) { e.raw(p, n); }
-    void u64s(const char*, const uint64_t* w, size_t n) { e.raw(w, n * 8); }
+    template <class N, class T> void u(const N&, const T& v) { e.u(uint64_t(v)); }
+    template <class N, class T> void s(const N&, const T& v) { e.s(int64_t(v)); }
+    template <class N> void f32(const N&, const float& v) { e.f32(v); }
+    template <class N> void f64(const N&, const double& v) { e.f64(v); }
+    template <class N> void time(const N&, const uint64_t& v) { e.u(v); }
+    template <class N> void flag(const N&, const bool& v) { e.u(v ? 1 : 0); }
+    template <class N> void words(const N&, const uint32_t* w, size_t n) { e.raw(w, n * 4); }
+    template <class N> void bytes(const N&, const uint8_t* p, size_t n) { e.raw(p, n); }
+    template <class N> void u64s(const N&, const uint64_t* w, size_t n) { e.raw(w, n * 8); }
     static constexpr bool reading = false;
 };
 
 struct Get {
     Dec d;
-    template <class T> void u(const char*, T& v) {
-        if constexpr (std::is_enum_v<T>) v = T(d.u());
-        else v = T(d.u());
-    }
-    template <class T> void s(const char*, T& v) { v = T(d.s()); }
-    void f32(const char*, float& v) { v = d.f32(); }
-    void f64(const char*, double& v) { v = d.f64(); }
-    void time(const char*, uint64_t& v) { v = d.u(); }
-    void flag(const char*, bool& v) {
+    template <class N, class T> void u(const N&, T& v) { v = T(d.u()); }
+    template <class N, class T> void s(const N&, T& v) { v = T(d.s()); }
+    template <class N> void f32(const N&, float& v) { v = d.f32(); }
+    template <class N> void f64(const N&, double& v) { v = d.f64(); }
+    template <class N> void time(const N&, uint64_t& v) { v = d.u(); }
+    template <class N> void flag(const N&, bool& v) {
         const uint64_t x = d.u();
         if (x > 1) throw DecodeError("flag not 0 or 1");
         v = x != 0;
     }
-    void words(const char*, uint32_t* w, size_t n) { d.raw(w, n * 4); }
-    void bytes(const char*, uint8_t* p, size_t n) { d.raw(p, n); }
-    void u64s(const char*, uint64_t* w, size_t n) { d.raw(w, n * 8); }
+    template <class N> void words(const N&, uint32_t* w, size_t n) { d.raw(w, n * 4); }
+    template <class N> void bytes(const N&, uint8_t* p, size_t n) { d.raw(p, n); }
+    template <class N> void u64s(const N&, uint64_t* w, size_t n) { d.raw(w, n * 8); }
     static constexpr bool reading = true;
 };
 
 struct List {
     Fields& out;
     std::string prefix;
-    void add(const char* n, FieldKind k, uint64_t bits, long idx = -1) {
-        std::string name = prefix + n;
+    template <class N> void add(const N& n, FieldKind k, uint64_t bits, long idx = -1) {
+        std::string name = prefix + name_of(n);
         if (idx >= 0) name += "[" + std::to_string(idx) + "]";
         out.push_back({name, k, bits});
     }
-    template <class T> void u(const char* n, const T& v) { add(n, FieldKind::Unsigned, uint64_t(v)); }
-    template <class T> void s(const char* n, const T& v) { add(n, FieldKind::Signed, uint64_t(int64_t(v))); }
-    void f32(const char* n, const float& v) { uint32_t b; std::memcpy(&b, &v, 4); add(n, FieldKind::Float, b); }
-    void f64(const char* n, const double& v) { uint64_t b; std::memcpy(&b, &v, 8); add(n, FieldKind::Double, b); }
-    void time(const char* n, const uint64_t& v) { add(n, FieldKind::Time, v); }
-    void flag(const char* n, const bool& v) { add(n, FieldKind::Unsigned, v ? 1 : 0); }
-    void words(const char* n, const uint32_t* w, size_t k) { for (size_t i = 0; i < k; ++i) add(n, FieldKind::Word, w[i], long(i)); }
-    void bytes(const char* n, const uint8_t* p, size_t k) {
+    template <class N, class T> void u(const N& n, const T& v) { add(n, FieldKind::Unsigned, uint64_t(v)); }
+    template <class N, class T> void s(const N& n, const T& v) { add(n, FieldKind::Signed, uint64_t(int64_t(v))); }
+    template <class N> void f32(const N& n, const float& v) { uint32_t b; std::memcpy(&b, &v, 4); add(n, FieldKind::Float, b); }
+    template <class N> void f64(const N& n, const double& v) { uint64_t b; std::memcpy(&b, &v, 8); add(n, FieldKind::Double, b); }
+    template <class N> void time(const N& n, const uint64_t& v) { add(n, FieldKind::Time, v); }
+    template <class N> void flag(const N& n, const bool& v) { add(n, FieldKind::Unsigned, v ? 1 : 0); }
+    template <class N> void words(const N& n, const uint32_t* w, size_t k) { for (size_t i = 0; i < k; ++i) add(n, FieldKind::Word, w[i], long(i)); }
+    template <class N> void bytes(const N& n, const uint8_t* p, size_t k) {
         // Grouped by 32-bit word (a line's samples) when it divides.
         if (k % 4 == 0) {
             for (size_t i = 0; i < k / 4; ++i) { uint32_t w; std::memcpy(&w, p + 4 * i, 4); add(n, FieldKind::Word, w, long(i)); }
@@ -178,16 +189,8 @@ struct List {
             for (size_t i = 0; i < k; ++i) add(n, FieldKind::Byte, p[i], long(i));
         }
     }
-    void u64s(const char* n, const uint64_t* w, size_t k) { for (size_t i = 0; i < k; ++i) add(n, FieldKind::Unsigned, w[i], long(i)); }
+    template <class N> void u64s(const N& n, const uint64_t* w, size_t k) { for (size_t i = 0; i < k; ++i) add(n, FieldKind::Unsigned, w[i], long(i)); }
     static constexpr bool reading = false;
-};
-
-// Indexed names ("a[2]") for fixed arrays inside descriptions.
-struct Idx {
-    char buf[48];
-    Idx(const char* n, int i) { std::snprintf(buf, sizeof buf, "%s[%d]", n, i); }
-    Idx(const char* n, int i, int j) { std::snprintf(buf, sizeof buf, "%s[%d][%d]", n, i, j); }
-    operator const char*() const { return buf; }
 };
 
 // ---- payload descriptions --------------------------------------------------------
@@ -195,29 +198,27 @@ struct Idx {
 template <class V> void fields(V& v, ClipTriangle& t) {
     static const char* c4[4] = {"x", "y", "z", "w"};
     for (int i = 0; i < 3; ++i)
-        for (int k = 0; k < 4; ++k) { char n[32]; std::snprintf(n, sizeof n, "tri.open[%d].%s", i, c4[k]); v.f32(n, t.open[i][k]); }
+        for (int k = 0; k < 4; ++k) v.f32(Member{"tri.open", i, c4[k]}, t.open[i][k]);
     for (int i = 0; i < 3; ++i)
-        for (int k = 0; k < 4; ++k) { char n[32]; std::snprintf(n, sizeof n, "tri.close[%d].%s", i, c4[k]); v.f32(n, t.close[i][k]); }
-    for (int i = 0; i < 3; ++i) v.f32(Idx("tri.coc_open", i), t.coc_open[i]);
-    for (int i = 0; i < 3; ++i) v.f32(Idx("tri.coc_close", i), t.coc_close[i]);
+        for (int k = 0; k < 4; ++k) v.f32(Member{"tri.close", i, c4[k]}, t.close[i][k]);
+    for (int i = 0; i < 3; ++i) v.f32(Idx{"tri.coc_open", i}, t.coc_open[i]);
+    for (int i = 0; i < 3; ++i) v.f32(Idx{"tri.coc_close", i}, t.coc_close[i]);
     v.u("tri.draw", t.draw);
     v.u("tri.flags", t.flags);
 }
 
 template <class V> void fields(V& v, DepthFunction& f, const char* p) {
-    std::string k = std::string(p) + ".kind";
-    v.u(k.c_str(), f.kind);
-    for (int i = 0; i < 18; ++i) { std::string n = std::string(p) + ".k"; v.f32(Idx(n.c_str(), i), f.k[i]); }
-    for (int i = 0; i < 18; ++i) { std::string n = std::string(p) + ".kd"; v.f64(Idx(n.c_str(), i), f.kd[i]); }
+    v.u(Cat{p, ".kind"}, f.kind);
+    for (int i = 0; i < 18; ++i) v.f32(CatIdx{p, ".k", i}, f.k[i]);
+    for (int i = 0; i < 18; ++i) v.f64(CatIdx{p, ".kd", i}, f.kd[i]);
 }
 
 template <class V> void fields(V& v, DepthPlane& p, const char* pre) {
-    const std::string s(pre);
-    v.f32((s + ".A").c_str(), p.A);
-    v.f32((s + ".B").c_str(), p.B);
-    v.f32((s + ".C").c_str(), p.C);
-    v.f32((s + ".xr").c_str(), p.xr);
-    v.f32((s + ".yr").c_str(), p.yr);
+    v.f32(Cat{pre, ".A"}, p.A);
+    v.f32(Cat{pre, ".B"}, p.B);
+    v.f32(Cat{pre, ".C"}, p.C);
+    v.f32(Cat{pre, ".xr"}, p.xr);
+    v.f32(Cat{pre, ".yr"}, p.yr);
 }
 
 // A triangle's setup as the rasterizer hands it on (TileTxn::setup): the
@@ -238,22 +239,22 @@ template <class V> void fields(V& v, TriangleSetup& s) {
     v.u("setup.draw", s.draw);
     v.flag("setup.stochastic", s.stochastic);
     if (!s.stochastic) {
-        for (int i = 0; i < 3; ++i) v.s(Idx("setup.a", i), s.a[i]);
-        for (int i = 0; i < 3; ++i) v.s(Idx("setup.b", i), s.b[i]);
-        for (int i = 0; i < 3; ++i) v.s(Idx("setup.c", i), s.c[i]);
+        for (int i = 0; i < 3; ++i) v.s(Idx{"setup.a", i}, s.a[i]);
+        for (int i = 0; i < 3; ++i) v.s(Idx{"setup.b", i}, s.b[i]);
+        for (int i = 0; i < 3; ++i) v.s(Idx{"setup.c", i}, s.c[i]);
         fields(v, s.plane, "setup.plane");
         return;
     }
     for (int k = 0; k < TriangleSetup::kTimeBuckets; ++k)
-        for (int j = 0; j < 4; ++j) v.f32(Idx("setup.bucket_box", k, j), s.bucket_box[k][j]);
+        for (int j = 0; j < 4; ++j) v.f32(Idx{"setup.bucket_box", k, j}, s.bucket_box[k][j]);
     fields(v, s.fn, "setup.fn");
     static const char* c3[3] = {"x", "y", "w"};
     for (int i = 0; i < 3; ++i)
-        for (int k = 0; k < 3; ++k) { char n[40]; std::snprintf(n, sizeof n, "setup.hom.open[%d].%s", i, c3[k]); v.f64(n, s.hom.open[i][k]); }
+        for (int k = 0; k < 3; ++k) v.f64(Member{"setup.hom.open", i, c3[k]}, s.hom.open[i][k]);
     for (int i = 0; i < 3; ++i)
-        for (int k = 0; k < 3; ++k) { char n[40]; std::snprintf(n, sizeof n, "setup.hom.close[%d].%s", i, c3[k]); v.f64(n, s.hom.close[i][k]); }
-    for (int i = 0; i < 3; ++i) v.f64(Idx("setup.hom.coc_open", i), s.hom.coc_open[i]);
-    for (int i = 0; i < 3; ++i) v.f64(Idx("setup.hom.coc_close", i), s.hom.coc_close[i]);
+        for (int k = 0; k < 3; ++k) v.f64(Member{"setup.hom.close", i, c3[k]}, s.hom.close[i][k]);
+    for (int i = 0; i < 3; ++i) v.f64(Idx{"setup.hom.coc_open", i}, s.hom.coc_open[i]);
+    for (int i = 0; i < 3; ++i) v.f64(Idx{"setup.hom.coc_close", i}, s.hom.coc_close[i]);
 }
 
 // Coverage of one tile: the mask only as far as the tile has samples.
@@ -270,32 +271,30 @@ template <class V> void fields(V& v, TileCoverage& c, int spt) {
 }
 
 template <class V> void fields(V& v, TileHeader& h, const char* pre) {
-    const std::string s(pre);
-    v.flag((s + ".clear").c_str(), h.clear);
-    v.u((s + ".mode").c_str(), h.mode);
-    v.u((s + ".lines").c_str(), h.lines);
+    v.flag(Cat{pre, ".clear"}, h.clear);
+    v.u(Cat{pre, ".mode"}, h.mode);
+    v.u(Cat{pre, ".lines"}, h.lines);
 }
 
-template <class V> void fields(V& v, StoredFunction& f, const char* pre) {
-    const std::string s(pre);
-    v.u((s + ".kind").c_str(), f.kind);
-    fields(v, f.plane, (s + ".plane").c_str());
-    fields(v, f.fn, (s + ".fn").c_str());
-    v.f32((s + ".origin_x").c_str(), f.origin_x);
-    v.f32((s + ".origin_y").c_str(), f.origin_y);
+// Functions are few (codec calls only): their names may be built.
+template <class V> void fields(V& v, StoredFunction& f, const std::string& pre) {
+    v.u(Cat{pre.c_str(), ".kind"}, f.kind);
+    fields(v, f.plane, (pre + ".plane").c_str());
+    fields(v, f.fn, (pre + ".fn").c_str());
+    v.f32(Cat{pre.c_str(), ".origin_x"}, f.origin_x);
+    v.f32(Cat{pre.c_str(), ".origin_y"}, f.origin_y);
 }
 
 // A function codec's functions of one tile (n samples).
 template <class V> void fields(V& v, TileFunctions& t, uint32_t n, const char* pre) {
-    const std::string s(pre);
     uint64_t count = t.fns.size();
-    v.u((s + ".count").c_str(), count);
+    v.u(Cat{pre, ".count"}, count);
     if constexpr (V::reading) {
         if (count > 256) throw DecodeError("more than 256 functions in a tile");
         t.fns.resize(size_t(count));
     }
-    for (size_t k = 0; k < t.fns.size(); ++k) fields(v, t.fns[k], Idx((s + ".fn").c_str(), int(k)));
-    v.bytes((s + ".index").c_str(), t.index, n);
+    for (size_t k = 0; k < t.fns.size(); ++k) fields(v, t.fns[k], std::string(pre) + ".fn[" + std::to_string(k) + "]");
+    v.bytes(Cat{pre, ".index"}, t.index, n);
 }
 
 // ---- the file ----------------------------------------------------------------------
