@@ -167,7 +167,13 @@ int cmd_run(const Args& a) {
         std::string dir;
         ~Cleanup() { if (!dir.empty()) { std::error_code ec; std::filesystem::remove_all(dir, ec); } }
     } cleanup{staging};
-    FrameResult r = run_frame(in.scene, in.cfg, in.resolved, opt);
+    FrameResult r;
+    try {
+        r = run_frame(in.scene, in.cfg, in.resolved, opt);
+    } catch (const StallError&) {
+        if (!staging.empty()) { std::error_code ec; std::filesystem::remove_all(staging, ec); }  // the stall path exits without unwinding
+        throw;
+    }
     OutputOptions o;
     o.dir = a.out;
     o.images = a.images;
