@@ -3,6 +3,7 @@
 set -euo pipefail
 PKGS=(cmake ninja-build g++ pkg-config libsystemc-dev libglm-dev libgtest-dev libtinygltf-dev
       nlohmann-json3-dev libstb-dev libbenchmark-dev assimp-testmodels
+      verilator   # rtl/: Verilated with --sc (docs/VERIFICATION.md)
       chromium chromium-driver python3-selenium)  # the viewer's browser test (viewer/test/)
 missing=()
 for p in "${PKGS[@]}"; do

@@ -58,6 +58,17 @@ namespace stochz {
 
 class AtHizStage;
 
+// A ZMASK core in place of the C++ one (hiz.core=rtl, tlm/hiz_zmask_rtl.h):
+// one operation tests entry `e` of one ZMASK tile (Listing 1) and computes
+// its update (Listings 3-4 under the draw's rules); returns the time it took.
+class ZMaskCore {
+public:
+    virtual ~ZMaskCore() = default;
+    virtual sc_core::sc_time run(CompareFunc f, bool depth_write, bool full_cover_update, const ZMaskEntry& e,
+                                 const ZMaskSamples& covered, uint32_t lo, uint32_t hi, CoarseDecision& decision,
+                                 ZMaskEntry& updated) = 0;
+};
+
 struct CoarseDecisionRecord {
     uint32_t triangle_id, tile_index;
     CoarseDecision decision;
@@ -100,9 +111,11 @@ public:
     // Interval bounding every sample of `tile` according to its coarse
     // entries in memory (the union over ZMASK / PACKED tiles and slices).
     CoarseEntry coarse_interval(const uint8_t* memory, uint32_t tile) const;
-    // --record: the same interval as HiZ sees the entries now, through its
-    // cache (debug access: no time, no replacement change).
-    CoarseEntry coarse_bounds_now(uint32_t tile);
+    // --record: the same interval as HiZ sees the entries now; `read` gives
+    // a 64-byte line of the coarse buffer as the HiZ cache holds it (the top
+    // peeks at the cache and memory: no transaction on any link, so a
+    // capture of the same run sees none).
+    CoarseEntry coarse_bounds_now(uint32_t tile, const std::function<void(uint64_t addr, uint8_t* line)>& read);
     // Per depth tile: the coarse zmax key (coarse_interval) and the number of
     // tiles culled there, for a coarse-error map (read memory after the flush).
     struct TileCoarseStat { uint32_t zmax_key, culled; };
@@ -110,6 +123,9 @@ public:
 
     // Record every coarse decision (for the conservativeness checker).
     void record_decisions(std::vector<CoarseDecisionRecord>* log) { log_ = log; }
+    // hiz.core=rtl: ZMASK tiles go through `core`; the time its operations
+    // take is the HiZ latency of the tile (instead of hiz.latency_cycles).
+    void attach_zmask_core(ZMaskCore* core) { zcore_ = core; }
     // timing.mode=at: `stage` calls on_tile_at as each tile issues; the test
     // runs then and its coarse-entry accesses become the stage's job.
     void attach_at(AtHizStage* stage) { at_ = stage; }
@@ -124,8 +140,7 @@ public:
 private:
     void on_tile(TileTxn& t, sc_time& delay);
     CoarseEntry coarse_interval_at(const uint8_t* entry) const;  // the entries of one tile at `entry`
-    std::vector<uint8_t> dbg_buf_;                                // coarse_bounds_now's lines and payload
-    tlm::tlm_generic_payload dbg_gp_;
+    std::vector<uint8_t> dbg_buf_;                                // coarse_bounds_now's lines
     AtHizStage* at_ = nullptr;
     void on_feedback(FeedbackTxn& f, sc_time& delay);
     sc_time line_access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, const sc_time& at);
@@ -187,6 +202,9 @@ private:
     bool timed_;
     std::vector<ZMaskSamples> sub_cov_;
     std::vector<ZMaskEntry> sub_entry_;
+    ZMaskCore* zcore_ = nullptr;      // hiz.core=rtl
+    std::vector<ZMaskEntry> sub_upd_;  // its updated entries
+    sc_core::sc_time zcore_time_;      // its operations' time for the current tile
     DepthFormat format_;
     uint32_t samples_per_tile_;
     MemoryMap map_;

@@ -287,6 +287,22 @@ TEST(Record, ChangesNoSimulatedFigure) {
     }
 }
 
+// Recording issues no transaction on any link: a capture of a recorded run
+// replays every block (docs/VERIFICATION.md) and the log is the same as without it.
+TEST(Record, CapturedBesideARecordReplaysEveryBlock) {
+    const std::string a = temp_dir("rec-cap"), b = temp_dir("rec-only");
+    ASSERT_EQ(run_cli("run --quiet --record --capture all --out " + a).rc, 0);
+    ASSERT_EQ(run_cli("run --quiet --record --out " + b).rc, 0);
+    EXPECT_EQ(slurp(a + "/record.bin"), slurp(b + "/record.bin"));
+    for (const char* block : {"frontend", "rasterizer", "hiz", "fragment_shader", "depth_unit", "codec", "depth_cache",
+                              "hiz_cache", "tile_table_cache", "bus", "memory"}) {
+        CliRun r = run_cli("replay --quiet --capture " + a + "/capture --block " + block);
+        EXPECT_EQ(r.rc, 0) << block << ": " << r.err;
+    }
+    fs::remove_all(a);
+    fs::remove_all(b);
+}
+
 TEST(Record, BadInputExitsTwoAndLeavesNothing) {
     const std::string out = temp_dir("bad");
     for (const char* mode : {"functional", "at"}) {
