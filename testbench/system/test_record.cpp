@@ -73,6 +73,8 @@ const Config kConfigs[] = {
     {"chess_motion", "--scene SCENE:chess_motion.json --set scene.width=320 --set scene.height=180"},
     {"sample_groups", "--set raster.tile_samples=2"},
     {"render_states", "--scene SCENE:render_states.json"},
+    {"zmask_rtl", "--set hiz.algorithm=zmask --set hiz.core=rtl"},  // the Verilated ZMASK core
+    {"brute_traversal", "--scene SCENE:chess_defocus.json --set scene.width=320 --set scene.height=180 --set raster.traversal=brute"},
 };
 
 std::string expand(std::string a) {
