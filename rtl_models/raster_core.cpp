@@ -317,6 +317,43 @@ inline int fast_cover(const FastCoverage& f, CullMode cull, float xl, float yl, 
     return sure == 3 ? 1 : -1;
 }
 
+// fast_cover over n samples, branch-free so the loop vectorises: code[i] is
+// fast_cover's answer for sample i.
+void fast_cover_batch(const FastCoverage& f, CullMode cull, int n, const float* xl, const float* yl, const float* t,
+                      const float* u, const float* v, int32_t* code) {
+    const bool cull_back = cull == CullMode::Back, cull_front = cull == CullMode::Front;
+    for (int q = 0; q < n; ++q) {
+        float px[3], py[3], pw[3];
+        for (int k = 0; k < 3; ++k) {
+            const float c = f.co[k] + t[q] * f.dc[k];
+            pw[k] = f.ow[k] + t[q] * f.dw[k];
+            px[k] = (f.ox[k] + t[q] * f.dx[k]) + (c * f.lx) * u[q];
+            py[k] = (f.oy[k] + t[q] * f.dy[k]) + (c * f.ly) * v[q];
+        }
+        float nx[3], ny[3], nz[3];
+        for (int k = 0; k < 3; ++k) {
+            const int i = k == 2 ? 0 : k + 1, j = k == 0 ? 2 : k - 1;
+            nx[k] = py[i] * pw[j] - pw[i] * py[j];
+            ny[k] = pw[i] * px[j] - px[i] * pw[j];
+            nz[k] = px[i] * py[j] - py[i] * px[j];
+        }
+        const float D = px[0] * nx[0] + py[0] * ny[0] + pw[0] * nz[0];
+        const int sure_d = std::abs(D) > f.margin_d;  // false for NaN
+        const int front = D < 0.0f;
+        const int culled = (cull_back & !front) | (cull_front & front);
+        const float sg = front ? -1.0f : 1.0f;
+        int out = 0, in = 0;
+        for (int k = 0; k < 3; ++k) {
+            const float e = sg * (nx[k] * xl[q] + ny[k] * yl[q] + nz[k]);
+            out |= e < -f.margin_e;
+            in += e > f.margin_e;
+        }
+        // Undecided D: -1; culled or an edge surely outside: 0; all edges surely inside: 1; else -1.
+        const int decided_no = culled | out;
+        code[q] = sure_d ? (decided_no ? 0 : (in == 3 ? 1 : -1)) : -1;
+    }
+}
+
 bool rasterize_tile_hull(const TriangleSetup& s, const TileGeometry& geo, DepthFormat fmt, int tile_x, int tile_y,
                          TileCoverage& out, int group) {
     const int tx0 = tile_x * geo.tile_w, ty0 = tile_y * geo.tile_h;
@@ -324,6 +361,7 @@ bool rasterize_tile_hull(const TriangleSetup& s, const TileGeometry& geo, DepthF
     const int y0 = std::max(ty0, s.py0), y1 = std::min(ty0 + geo.tile_h - 1, s.py1);
     out.tested = out.bound_checks = out.fallbacks = out.covered = 0;
     out.full = false;
+    out.has_words = out.words != nullptr;
     if (x0 > x1 || y0 > y1) return false;
     const float fx0 = float(tx0), fy0 = float(ty0), fx1 = float(tx0 + geo.tile_w), fy1 = float(ty0 + geo.tile_h);
     auto misses = [&](const float* bx) { return bx[0] > fx1 || bx[2] < fx0 || bx[1] > fy1 || bx[3] < fy0; };
@@ -344,16 +382,19 @@ bool rasterize_tile_hull(const TriangleSetup& s, const TileGeometry& geo, DepthF
     const float cx0 = float(x0 - tx0), cx1 = float(x1 - tx0 + 1), cy0 = float(y0 - ty0), cy1 = float(y1 - ty0 + 1);
     const int shift = 8 - bd.log2_bins;  // TileSampleTable::kTimeCells = 256 cells a shutter
     FastCoverage fc;
-    bool fc_ready = false;
     uint32_t lo = UINT32_MAX, hi = 0;
+    int ncand = 0;
     int covered = 0, tested = 0, checks = 0, fallbacks = 0;
     // Scratch off the stack: SystemC threads (AT mode) run on small stacks.
     struct Scratch { alignas(32) float qx[kMaxTileSamples], qy[kMaxTileSamples], au[kMaxTileSamples], av[kMaxTileSamples];
-                     alignas(32) int32_t ok[kMaxTileSamples], in[kMaxTileSamples]; };
+                     alignas(32) float ct[kMaxTileSamples];
+                     alignas(32) int32_t ok[kMaxTileSamples], in[kMaxTileSamples];
+                     uint16_t cand[kMaxTileSamples]; };
     thread_local std::unique_ptr<Scratch> scratch;
     if (!scratch) scratch = std::make_unique<Scratch>();
     float* qx = scratch->qx; float* qy = scratch->qy; float* au = scratch->au; float* av = scratch->av;
     int32_t* ok = scratch->ok;
+    uint16_t* cand = scratch->cand;  // table positions of the samples inside the bounds
     for (int li = 0; li < nlive; ++li) {
         const int b = live[li];
         const int r0 = ts.start[b << shift], r1 = ts.start[(b + 1) << shift];
@@ -369,11 +410,13 @@ bool rasterize_tile_hull(const TriangleSetup& s, const TileGeometry& geo, DepthF
         const float by0 = std::max(cy0, tb.box[1] - fy0), by1 = tb.box[3] - fy0;
         // The bin's box and the triangle's bounding box (branch-free, vectorised), then the
         // survivors compacted, then the bin's planes on them.
+        int32_t* in = scratch->in;
+        for (int j = 0; j < n; ++j)
+            in[j] = (X[j] >= bx0) & (X[j] < cx1) & (X[j] <= bx1) & (Y[j] >= by0) & (Y[j] < cy1) & (Y[j] <= by1);
         int m = 0;
         for (int j = 0; j < n; ++j) {
-            const int in = (X[j] >= bx0) & (X[j] < cx1) & (X[j] <= bx1) & (Y[j] >= by0) & (Y[j] < cy1) & (Y[j] <= by1);
             ok[m] = j;
-            m += in;
+            m += in[j];
         }
         if (tb.hull && tb.planes && m) {
             checks += m;
@@ -385,7 +428,6 @@ bool rasterize_tile_hull(const TriangleSetup& s, const TileGeometry& geo, DepthF
                 au[q] = std::abs(U[j]);
                 av[q] = std::abs(V[j]);
             }
-            int32_t* in = scratch->in;
             for (int q = 0; q < m; ++q) in[q] = -1;
             for (int p = 0; p < tb.planes; ++p) {
                 const float nx = tb.fnx[p], ny = tb.fny[p], kx = tb.fkx[p], ky = tb.fky[p];
@@ -399,19 +441,28 @@ bool rasterize_tile_hull(const TriangleSetup& s, const TileGeometry& geo, DepthF
             }
             m = m2;
         }
-        for (int q = 0; q < m; ++q) {
-            const int j = ok[q];
-            const int at = r0 + j;
-            const float xl = X[j], yl = Y[j], t = ts.t[at], u = U[j], v = V[j];
-            ++tested;
-            // Today's per-sample test from here on: the bucket reject, coverage, depth clip.
+        for (int q = 0; q < m; ++q) cand[ncand + q] = uint16_t(r0 + ok[q]);
+        ncand += m;
+    }
+    // Every candidate: today's per-sample test (the bucket reject, coverage, depth clip),
+    // its coverage first in fp32 for all of them at once.
+    tested = ncand;
+    if (ncand) {
+        fast_coverage_setup(s, tx0, ty0, geo.tile_w, geo.tile_h, fc);
+        float* cx = scratch->qx; float* cy = scratch->qy; float* cu = scratch->au; float* cv = scratch->av;
+        float* ct = scratch->ct;
+        for (int q = 0; q < ncand; ++q) {
+            const int at = cand[q];
+            cx[q] = ts.x[at]; cy[q] = ts.y[at]; ct[q] = ts.t[at]; cu[q] = ts.u[at]; cv[q] = ts.v[at];
+        }
+        int32_t* code = scratch->in;
+        if (fc.ok) fast_cover_batch(fc, s.state.cull, ncand, cx, cy, ct, cu, cv, code);
+        else std::fill(code, code + ncand, -1);
+        for (int q = 0; q < ncand; ++q) {
+            const float xl = cx[q], yl = cy[q], t = ct[q], u = cu[q], v = cv[q];
             const float Xs = fx0 + xl, Ys = fy0 + yl;
             if (bucket_reject(s, Xs, Ys, t)) continue;
-            if (!fc_ready) {
-                fast_coverage_setup(s, tx0, ty0, geo.tile_w, geo.tile_h, fc);
-                fc_ready = true;
-            }
-            int r = fc.ok ? fast_cover(fc, s.state.cull, xl, yl, t, u, v) : -1;
+            int r = code[q];
             if (r < 0) {
                 ++fallbacks;
                 r = cover_double(s, double(Xs), double(Ys), t, u, v);
@@ -419,7 +470,8 @@ bool rasterize_tile_hull(const TriangleSetup& s, const TileGeometry& geo, DepthF
             if (!r) continue;
             uint32_t w;
             if (!depth_clip_word(s, fmt, tx0 + int(xl), ty0 + int(yl), Xs, Ys, t, u, v, w)) continue;
-            out.mask.set(ts.idx[at]);
+            out.mask.set(ts.idx[cand[q]]);
+            if (out.words) out.words[ts.idx[cand[q]]] = w;
             ++covered;
             const uint32_t k = depth_key(fmt, w);
             lo = std::min(lo, k);
@@ -447,6 +499,7 @@ bool rasterize_tile(const TriangleSetup& s, const SamplePattern& pat, const Tile
     out.tile_y = tile_y;
     out.group = group;
     out.mask.clear(n);
+    out.has_words = false;
     int tx0 = tile_x * geo.tile_w, ty0 = tile_y * geo.tile_h;
     int x0 = std::max(tx0, s.px0), x1 = std::min(tx0 + geo.tile_w - 1, s.px1);
     int y0 = std::max(ty0, s.py0), y1 = std::min(ty0 + geo.tile_h - 1, s.py1);

@@ -123,6 +123,11 @@ struct TileCoverage {
     bool full = false;               // every sample of the tile covered
     SampleMask mask;
     uint32_t zmin_key = 0, zmax_key = 0;  // exact bounds of the covered samples' order keys
+    // Optional, set by the caller: a buffer of samples_per_tile() words. The
+    // hull traversal stores each covered sample's depth word there (tile
+    // order) and sets has_words, so the depth test need not evaluate it again.
+    uint32_t* words = nullptr;
+    bool has_words = false;
 };
 
 // Coverage of one tile (sample group g). Returns false if no sample is covered.

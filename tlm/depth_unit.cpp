@@ -135,7 +135,8 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
 
     if (fns_ || post_fn_codec_) std::memcpy(before_.data(), words_.data(), size_t(n) * 4);
     DepthTestResult r = depth_test_tile(s, cov, pattern_, geo_, format_, skip_compare, words_.data(),
-                                        t.shaded_words);  // fragment shader: depth output
+                                        t.shaded_words ? t.shaded_words  // fragment shader: depth output
+                                                       : t.raster_words);  // or as rasterized
     tested_ += r.tested;
     passed_ += r.passed;
     written_ += r.written;

@@ -30,6 +30,10 @@ struct TileTxn {
     // Fragment shader (late Z): the shader's output depth word of every
     // covered sample (tile order), or null for the interpolated depth.
     const uint32_t* shaded_words = nullptr;
+    // The rasterizer's depth word of every covered sample (tile order), when
+    // its traversal computed them (hull, LT and functional: the tile is
+    // consumed inside the rasterizer's send); null: evaluate them again.
+    const uint32_t* raster_words = nullptr;
     // Set by the depth unit on return: samples that passed the depth test and
     // when the tile was done (the early-Z shader shades exactly those).
     int samples_passed = -1;

@@ -22,8 +22,13 @@ Rasterizer::Rasterizer(sc_module_name name, const Config& cfg, const SamplePatte
       setup_time_(cycles(cfg.raster.setup_cycles, cfg.timing.clock_mhz)),
       pipe_(cfg.raster.fifo_depth, 1, cycles(1, cfg.timing.clock_mhz)), debug_stall_(cfg.timing.debug_stall == "rasterizer" ? 1 : cfg.timing.debug_stall == "rasterizer_spin" ? 2 : 0),
       fifo_depth_(cfg.raster.fifo_depth) {
-    if (cfg.raster.traversal == "hull")
+    if (cfg.raster.traversal == "hull") {
         tables_ = std::make_unique<SampleTables>(pattern_, geo_, size_t(cfg.raster.sample_table_mb) << 20);
+        if (!at_mode_) {  // AT queues copies of the tile: its words would be overwritten by the next one
+            raster_words_.resize(size_t(geo_.samples_per_tile()));
+            cov_.words = raster_words_.data();
+        }
+    }
     triangles_in.on_receive([this](TriangleTxn& t, sc_time& d) { on_triangle(t, d); });
     if (at_mode_) {
         at_in = std::make_unique<tlm_utils::simple_target_socket<Rasterizer>>("at_in");
@@ -106,6 +111,7 @@ void Rasterizer::on_triangle(TriangleTxn& txn, sc_time& delay) {
                 tile.setup = &setup;
                 tile.cov = &cov_;
                 tile.tile_index = uint32_t(geo_.tile_index(tx, ty, g));
+                if (cov_.has_words && !at_mode_) tile.raster_words = cov_.words;
                 tile.triangle_id = txn.id;
                 if (at_mode_) {  // reach the tile's time, then until HiZ's FIFO took it
                     if (t > sc_time_stamp()) wait(t - sc_time_stamp());

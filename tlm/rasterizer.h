@@ -73,7 +73,8 @@ private:
     sc_time out_free_;
     TriangleSetup setup_;
     TileCoverage cov_;
-    std::unique_ptr<SampleTables> tables_;  // raster.traversal=hull: per-tile (t, u, v) tables of the frame
+    std::unique_ptr<SampleTables> tables_;
+    std::vector<uint32_t> raster_words_;    // cov_.words: covered samples' depth words (hull, not AT)  // raster.traversal=hull: per-tile (t, u, v) tables of the frame
     uint64_t in_ = 0, culled_ = 0, degenerate_ = 0, outside_ = 0, no_samples_ = 0;
     int trace_ = -1;
     int act_fifo_ = -1, act_busy_ = -1;  // Activity signals (series.queue.rasterizer_fifo, VCD)

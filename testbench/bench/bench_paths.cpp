@@ -12,6 +12,7 @@
 #include "rtl_models/depth_test_core.h"
 #include "rtl_models/frontend_core.h"
 #include "rtl_models/raster_core.h"
+#include "rtl_models/sample_table.h"
 #include "rtl_models/scene.h"
 
 using namespace stochz;
@@ -64,16 +65,21 @@ PathFixture& pf() {
     return f;
 }
 
-void run_path(benchmark::State& state, int kind) {
+// hull: raster.traversal=hull (the default: per-tile sample tables, made once
+// and kept as a frame keeps them); otherwise the brute reference traversal.
+void run_path(benchmark::State& state, int kind, bool hull = true) {
     PathFixture& f = pf();
     const bool defocus6 = kind == int(DepthFunctionKind::Defocus6);
+    static SampleTables tables(f.pat, f.geo);
     TriangleSetup s;
     TileCoverage cov;
     std::vector<uint32_t> words(size_t(f.geo.samples_per_tile()), clear_word(DepthFormat::Unorm24));
     uint64_t samples = 0, wrong_kind = 0;
     for (auto _ : state) {
         for (const ClipTriangle& t : f.tris[kind]) {
-            if (setup_triangle(t, f.geo, DepthFormat::Unorm24, s, &f.g, defocus6) != SetupResult::Ok) continue;
+            if (setup_triangle(t, f.geo, DepthFormat::Unorm24, s, &f.g, defocus6, hull ? &tables : nullptr) !=
+                SetupResult::Ok)
+                continue;
             if (s.stochastic && int(s.fn.kind) != kind) ++wrong_kind;
             for (int ty = s.py0 / 8; ty <= s.py1 / 8; ++ty)
                 for (int tx = s.px0 / 8; tx <= s.px1 / 8; ++tx) {
@@ -94,12 +100,24 @@ static void BM_Path_VertexMotion(benchmark::State& s) { run_path(s, 2); }
 static void BM_Path_Defocus8(benchmark::State& s) { run_path(s, 3); }
 static void BM_Path_Defocus6(benchmark::State& s) { run_path(s, 4); }
 static void BM_Path_MotionDefocus(benchmark::State& s) { run_path(s, 5); }
+static void BM_PathBrute_Static(benchmark::State& s) { run_path(s, 0, false); }
+static void BM_PathBrute_Translation(benchmark::State& s) { run_path(s, 1, false); }
+static void BM_PathBrute_VertexMotion(benchmark::State& s) { run_path(s, 2, false); }
+static void BM_PathBrute_Defocus8(benchmark::State& s) { run_path(s, 3, false); }
+static void BM_PathBrute_Defocus6(benchmark::State& s) { run_path(s, 4, false); }
+static void BM_PathBrute_MotionDefocus(benchmark::State& s) { run_path(s, 5, false); }
 BENCHMARK(BM_Path_Static)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Path_Translation)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Path_VertexMotion)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Path_Defocus8)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Path_Defocus6)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Path_MotionDefocus)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PathBrute_Static)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PathBrute_Translation)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PathBrute_VertexMotion)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PathBrute_Defocus8)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PathBrute_Defocus6)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PathBrute_MotionDefocus)->Unit(benchmark::kMillisecond);
 
 // The default scene as it is, and described with zero motion and zero aperture.
 namespace {
