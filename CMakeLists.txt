@@ -39,6 +39,9 @@ target_include_directories(stochz_tlm PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(stochz_tlm PUBLIC SC_INCLUDE_DYNAMIC_PROCESSES
                            STOCHZ_VERSION="${PROJECT_VERSION}")
 target_link_libraries(stochz_tlm PUBLIC stochz_rtl PkgConfig::SYSTEMC)
+# `stochz sweep` runs python/stochz_sweep in the source tree's .venv (docs/SWEEPS.md).
+set_source_files_properties(${CMAKE_SOURCE_DIR}/tlm/sweep_launcher.cpp PROPERTIES
+                            COMPILE_DEFINITIONS STOCHZ_SWEEP_ROOT="${CMAKE_SOURCE_DIR}")
 
 add_executable(stochz tlm/main.cpp)
 target_link_libraries(stochz PRIVATE stochz_tlm)
@@ -46,4 +49,5 @@ target_link_libraries(stochz PRIVATE stochz_tlm)
 if(STOCHZ_BUILD_TESTS)
   enable_testing()
   add_subdirectory(testbench)
+  add_subdirectory(python)
 endif()

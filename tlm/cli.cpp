@@ -16,6 +16,7 @@
 #include "tlm/outputs.h"
 #include "tlm/bench.h"
 #include "tlm/system.h"
+#include "tlm/sweep_launcher.h"
 #include "tlm/watchdog.h"
 
 namespace stochz {
@@ -30,10 +31,13 @@ const char* kUsage =
     "               [--set key.path=value ...]\n"
     "  stochz presets\n"
     "  stochz validate --scene FILE [--config FILE] [--preset NAME] [--set key.path=value ...]\n"
+    "  stochz validate --points FILE   # a sweep's points checked at once, one JSON line each (docs/SWEEPS.md)\n"
+    "  stochz sweep SPEC --out DIR [--workers N] [--scheduler tcp://HOST:PORT] [--dry-run]\n"
+    "  stochz sweep plot DIR --x KEY --y METRIC [--by KEY] [--pareto METRIC2]\n"
     "  stochz --version\n";
 
 struct Args {
-    std::string cmd, scene, config, preset, out = "out", trace, quanta;
+    std::string cmd, scene, config, preset, out = "out", trace, quanta, points;
     std::vector<std::string> sets;
     bool images = false, quiet = false, dump_triangles = false, dump_samples = false;
 };
@@ -55,6 +59,7 @@ Args parse_args(int argc, char** argv) {
         else if (k == "--out") a.out = value();
         else if (k == "--trace") a.trace = value();
         else if (k == "--quanta" && a.cmd == "bench") a.quanta = value();
+        else if (k == "--points" && a.cmd == "validate") a.points = value();
         else if (k == "--images") a.images = true;
         else if (k == "--quiet") a.quiet = true;
         else if (k == "--dump") {
@@ -80,8 +85,8 @@ struct Inputs {
     nlohmann::json resolved;
 };
 
-Inputs load_inputs(const Args& a) {
-    Inputs in;
+// Defaults, preset, --config and --set, checked: the resolved configuration.
+void load_config(const Args& a, Inputs& in) {
     in.resolved = default_config_json();
     // The same layers over a copy whose quantum is a sentinel tell whether
     // the user chose a quantum at all (the quantum rule, docs/TIMING.md).
@@ -119,9 +124,72 @@ Inputs load_inputs(const Args& a) {
         if (in.cfg.timing.mode == "functional")
             throw input_error("command line", "--trace", "a functional run has no simulated time to trace (use timing.mode=lt)");
     }
+}
+
+Inputs load_inputs(const Args& a) {
+    Inputs in;
+    load_config(a, in);
     in.scene = a.scene.empty() ? default_scene() : load_scene_file(a.scene);
     in.scene = resolve_scene_size(in.scene, in.cfg);
     return in;
+}
+
+// `stochz validate --points FILE`: the dry run of a sweep (python/stochz_sweep).
+// FILE is {"scenes": ["default" | path, ...], "points": [{"preset": NAME, "sets":
+// ["key.path=value", ...]}, ...]}; each scene is loaded once and each point's
+// configuration resolved exactly as `run` would, and one JSON line is printed per
+// scene ({"scene": i, ...} or {"scene": i, "error": "..."}) and per point
+// ({"point": j, "config": {...}} or {"point": j, "error": "..."}), so the sweep
+// can name the spec entry at fault and hash the configuration that will run.
+int cmd_validate_points(const std::string& file) {
+    const nlohmann::json spec = read_json_file(file);
+    if (!spec.is_object() || !spec.contains("scenes") || !spec["scenes"].is_array() ||
+        !spec.contains("points") || !spec["points"].is_array())
+        throw input_error(file, "<root>", "expected {\"scenes\": [...], \"points\": [...]}");
+    const auto& scenes = spec["scenes"];
+    for (size_t i = 0; i < scenes.size(); ++i) {
+        nlohmann::json line{{"scene", i}};
+        try {
+            if (!scenes[i].is_string()) throw input_error(file, "scenes[" + std::to_string(i) + "]", "expected a string");
+            const std::string s = scenes[i].get<std::string>();
+            Scene sc = s == "default" ? default_scene() : load_scene_file(s);
+            line["name"] = sc.name;
+            line["triangles"] = sc.triangle_count();
+            line["width"] = sc.width;
+            line["height"] = sc.height;
+        } catch (const InputError& e) {
+            line["error"] = e.what();
+        }
+        std::cout << line.dump() << "\n";
+    }
+    const auto& points = spec["points"];
+    for (size_t j = 0; j < points.size(); ++j) {
+        nlohmann::json line{{"point", j}};
+        try {
+            const std::string at = "points[" + std::to_string(j) + "]";
+            const auto& p = points[j];
+            if (!p.is_object()) throw input_error(file, at, "expected an object");
+            Args a;
+            if (p.contains("preset")) {
+                if (!p["preset"].is_string()) throw input_error(file, at + ".preset", "expected a string");
+                a.preset = p["preset"].get<std::string>();
+            }
+            if (p.contains("sets")) {
+                if (!p["sets"].is_array()) throw input_error(file, at + ".sets", "expected a list of strings");
+                for (const auto& s : p["sets"]) {
+                    if (!s.is_string()) throw input_error(file, at + ".sets", "expected a list of strings");
+                    a.sets.push_back(s.get<std::string>());
+                }
+            }
+            Inputs in;
+            load_config(a, in);
+            line["config"] = in.resolved;
+        } catch (const InputError& e) {
+            line["error"] = e.what();
+        }
+        std::cout << line.dump() << "\n";
+    }
+    return 0;
 }
 
 int cmd_run(const Args& a) {
@@ -162,12 +230,14 @@ int cli_main(int argc, char** argv) {
             std::cout << kUsage;
             return 0;
         }
+        if (argc >= 2 && std::string(argv[1]) == "sweep") return launch_sweep(argc, argv);
         Args a = parse_args(argc, argv);
         if (a.cmd == "presets") {
             for (const auto& p : presets()) std::cout << p.name << "\t" << p.summary << "\n";
             return 0;
         }
         if (a.cmd == "validate") {
+            if (!a.points.empty()) return cmd_validate_points(a.points);
             if (a.scene.empty()) throw input_error("command line", "--scene", "validate needs --scene FILE");
             Inputs in = load_inputs(a);
             std::cout << "ok: " << in.scene.name << ", " << in.scene.triangle_count() << " triangles, "
