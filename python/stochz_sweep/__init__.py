@@ -1,0 +1,1 @@
+"""stochz sweep: what-if studies over the model's configuration on Dask (docs/SWEEPS.md)."""
