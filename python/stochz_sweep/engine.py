@@ -16,6 +16,7 @@ import shutil
 import signal
 import sys
 import time
+import warnings
 
 from . import point as point_module
 from .spec import SpecError
@@ -45,7 +46,7 @@ class Progress:
         eta = _fmt_eta((self.total - finished) * elapsed / finished) if finished else "-"
         width = 30
         fill = int(width * finished / self.total) if self.total else width
-        run = "?" if running is None else str(running)
+        run = "?" if running is None else str(min(running, self.total - finished))
         line = (f"sweep [{'#' * fill}{'.' * (width - fill)}] {finished}/{self.total}: {done} ok, {failed} failed, "
                 f"{run} running, ETA {eta}")
         if line != self.last:
@@ -107,6 +108,8 @@ def _start_cluster(workers, scheduler):
     # One task at a time on a single-threaded worker: no point waits in a busy
     # worker's queue while another worker is idle.
     dask.config.set({"distributed.scheduler.worker-saturation": 1.0})
+    # A taken dashboard port moves to another one; the start line says which.
+    warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                            dashboard_address="127.0.0.1:8787", silence_logs=logging.ERROR)
     return cluster, Client(cluster)

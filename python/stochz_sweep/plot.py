@@ -75,7 +75,11 @@ def plot(out_dir, x, y, by=None, pareto=None, logx=False, logy=False):
         ax.set_xticks(range(len(cats)))
         ax.set_xticklabels(cats, rotation=30, ha="right")
     if logx and numeric_x:
+        from matplotlib.ticker import NullLocator, ScalarFormatter
         ax.set_xscale("log", base=2)
+        ax.set_xticks(sorted(set(ok[x].astype(float))))  # the swept values, written as they are
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+        ax.xaxis.set_minor_locator(NullLocator())
     if logy:
         ax.set_yscale("log")
     ax.set_xlabel(x)
