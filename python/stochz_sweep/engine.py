@@ -142,6 +142,8 @@ def run(plan, out, workers, scheduler, stochz):
     where = ""
     if todo:
         cluster = client = None
+        futures = {}
+        finished = False
         old_term = signal.signal(signal.SIGTERM, _interrupt)
         try:
             cluster, client = _start_cluster(workers, scheduler)
@@ -154,7 +156,6 @@ def run(plan, out, workers, scheduler, stochz):
             import cloudpickle
             from dask.distributed import wait
             cloudpickle.register_pickle_by_value(point_module)
-            futures = {}
             for h in todo:
                 r = plan.runs[h]
                 task = {"hash": h, "argv": r.argv(stochz), "timeout_s": spec.timeout_s, "config": r.config}
@@ -186,6 +187,7 @@ def run(plan, out, workers, scheduler, stochz):
                     results.write(out)
                     last_table = time.monotonic()
             progress.close()
+            finished = True
         except KeyboardInterrupt:
             interrupted = True
         finally:
@@ -202,6 +204,8 @@ def run(plan, out, workers, scheduler, stochz):
                     cluster.close(timeout=10)
                 except Exception:  # noqa: BLE001
                     pass
+            if not finished and not interrupted:
+                results.write(out)  # e.g. the scheduler went away: the table still matches the run folders
     df = results.write(out)
     elapsed = time.monotonic() - t0
     ok = int((df["status"] == "ok").sum()) if len(df) else 0

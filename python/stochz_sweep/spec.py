@@ -91,6 +91,9 @@ class Spec:
             if k not in TOP_KEYS:
                 raise E(k, "unknown spec key (expected " + ", ".join(TOP_KEYS) + ")")
 
+        if not isinstance(doc.get("description", ""), str):
+            raise E("description", "expected a string")
+
         # scenes: files (relative to the working directory, else to the spec's folder) or "default".
         scenes = doc.get("scenes", ["default"])
         if not isinstance(scenes, list) or not scenes:
