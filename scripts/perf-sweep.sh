@@ -1,8 +1,12 @@
 #!/usr/bin/env bash
 # The sweep engine's figures for docs/PERFORMANCE.md: a 40-point spec (the
 # default scene at 1280x720, 5 depth-cache sizes x 4 codecs x 2 seeds) with
-# 2 workers against --workers 1, and the engine's overhead against the same 40
-# `stochz run` commands run one after another by hand. Interleaved, REPS times.
+# 2 workers against --workers 1, and the engine's cost per point against the same
+# 40 `stochz run` commands run one after another by hand. Wall and CPU time
+# (user + sys of every process, /usr/bin/time) of each; REPS rounds, each round
+# all four in turn. The engine's per-point figure is the difference between the
+# 40-point and a 20-point sweep (seed 1 only) over 20: the fixed cost
+# (validation, cluster start and stop) cancels.
 # Usage: scripts/perf-sweep.sh [REPS]   (uptime is printed: the machine is shared)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,34 +21,34 @@ grid:
   codec.name: [raw, depth_offset, plane, combined]
 seeds: [1, 2]
 YAML
-# The 20 points of seed 1 alone: the difference to the 40 is 20 points' worth
-# of engine time, without the fixed cost (validation, cluster start and stop).
 sed -e "s/^seeds: \[1, 2\]/seeds: [1]/" "$tmp/spec.yaml" > "$tmp/spec20.yaml"
-now() { date +%s.%N; }
+timed() { local f=$1; shift; /usr/bin/time -f "%e %U %S" -o "$f" "$@" >/dev/null 2>&1; }
 for r in $(seq "$REPS"); do
-  echo "rep $r: $(uptime)"
-  t0=$(now); build/stochz sweep "$tmp/spec.yaml" --out "$tmp/w1.$r" --workers 1 >/dev/null 2>&1; t1=$(now)
-  build/stochz sweep "$tmp/spec.yaml" --out "$tmp/w2.$r" --workers 2 >/dev/null 2>&1; t2=$(now)
-  # The same 40 points as bare runs, one after another (commands from the run folders).
+  echo "round $r: $(uptime)"
+  timed "$tmp/t.w1" build/stochz sweep "$tmp/spec.yaml" --out "$tmp/w1.$r" --workers 1
+  timed "$tmp/t.w2" build/stochz sweep "$tmp/spec.yaml" --out "$tmp/w2.$r" --workers 2
   python3 - "$tmp/w1.$r" > "$tmp/bare.sh" <<'PY'
 import glob, json, sys
 for f in sorted(glob.glob(sys.argv[1] + "/runs/*/result.json")):
     print(json.load(open(f))["command"].replace(" OUT", " \"$OUT\""))
 PY
-  t3=$(now); OUT="$tmp/bare" bash "$tmp/bare.sh" >/dev/null; t4=$(now)
-  build/stochz sweep "$tmp/spec20.yaml" --out "$tmp/w20.$r" --workers 1 >/dev/null 2>&1; t5=$(now)
-  python3 - "$tmp/w1.$r" "$tmp/w2.$r" "$t0" "$t1" "$t2" "$t3" "$t4" "$t5" <<'PY'
+  OUT="$tmp/bare" timed "$tmp/t.bare" bash "$tmp/bare.sh"
+  timed "$tmp/t.w20" build/stochz sweep "$tmp/spec20.yaml" --out "$tmp/w20.$r" --workers 1
+  python3 - "$tmp" "$r" <<'PY'
 import csv, sys
-w1, w2 = sys.argv[1], sys.argv[2]
-t0, t1, t2, t3, t4, t5 = map(float, sys.argv[3:])
-T1, T2, TB, T20 = t1 - t0, t2 - t1, t4 - t3, t5 - t4
-rows = list(csv.DictReader(open(w1 + "/results.csv")))
-assert len(rows) == 40 and all(r["status"] == "ok" for r in rows)
-inside = sum(float(r["wall_s"]) for r in rows)  # each point's stochz process, as timed in the worker
-print(f"  --workers 1 {T1:6.1f} s   --workers 2 {T2:6.1f} s   ratio {T2 / T1:.2f}")
-print(f"  bare loop   {TB:6.1f} s   --workers 1 / bare {T1 / TB:.3f}  (overhead {100 * (T1 / TB - 1):+.1f}%)")
-per = (T1 - T20) / 20  # the engine's time per point, fixed cost removed
-print(f"  per point: bare {TB / 40:.3f} s, engine {per:.3f} s (overhead {100 * (per / (TB / 40) - 1):+.1f}%), "
-      f"the run itself as timed in the worker {inside / 40:.3f} s; fixed cost {T1 - 40 * per:.1f} s")
+tmp, r = sys.argv[1], sys.argv[2]
+t = {}
+for k in ("w1", "w2", "bare", "w20"):
+    e, u, s = map(float, open(f"{tmp}/t.{k}").read().split()[-3:])
+    t[k] = (e, u + s)
+rows = list(csv.DictReader(open(f"{tmp}/w1.{r}/results.csv")))
+assert len(rows) == 40 and all(x["status"] == "ok" for x in rows)
+(w1, c1), (w2, _), (b, cb), (w20, c20) = t["w1"], t["w2"], t["bare"], t["w20"]
+print(f"  wall: --workers 1 {w1:6.1f} s, --workers 2 {w2:6.1f} s: ratio {w2 / w1:.2f}; "
+      f"bare loop {b:6.1f} s, --workers 1 / bare {w1 / b:.3f}")
+pw, pc = (w1 - w20) / 20, (c1 - c20) / 20
+print(f"  per point: wall bare {b / 40:.3f} s, engine {pw:.3f} s ({100 * (pw / (b / 40) - 1):+.1f}%); "
+      f"CPU bare {cb / 40:.3f} s, engine {pc:.3f} s ({100 * (pc / (cb / 40) - 1):+.1f}%); "
+      f"fixed cost: wall {w1 - 40 * pw:.1f} s, CPU {c1 - 40 * pc:.1f} s")
 PY
 done

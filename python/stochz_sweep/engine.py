@@ -107,7 +107,13 @@ def _start_cluster(workers, scheduler):
         return None, Client(scheduler, timeout="30s")
     # One task at a time on a single-threaded worker: no point waits in a busy
     # worker's queue while another worker is idle.
-    dask.config.set({"distributed.scheduler.worker-saturation": 1.0})
+    # Less bookkeeping while a worker only waits for its stochz process: no
+    # statistical profiler (it samples the waiting thread every 10 ms) and
+    # slower system and memory monitors (docs/PERFORMANCE.md, "Sweeps").
+    dask.config.set({"distributed.scheduler.worker-saturation": 1.0,
+                     "distributed.worker.profile.enabled": False,
+                     "distributed.admin.system-monitor.interval": "2s",
+                     "distributed.worker.memory.monitor-interval": "1s"})
     # A taken dashboard port moves to another one; the start line says which.
     warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
@@ -180,7 +186,7 @@ def run(plan, out, workers, scheduler, stochz):
                     write_run(runs_dir, res, command)
                     results.forget(h)
                     counts[res["status"]] += 1
-                if time.monotonic() - last_poll >= 1.0:
+                if progress.enabled and time.monotonic() - last_poll >= 1.0:  # only the bar shows it
                     running, last_poll = _running(client), time.monotonic()
                 progress.show(counts["ok"], counts["failed"], running)
                 if done and time.monotonic() - last_table >= TABLE_EVERY_S:

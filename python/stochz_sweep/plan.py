@@ -47,7 +47,7 @@ def describe(spec, p):
     return ", ".join(parts)
 
 
-def _attribute(spec, p, message):
+def _attribute(spec, p, message, npoints):
     """Names the spec entry behind a C++ error line ("file: field: what")."""
     parts = message.split(": ", 2)
     if len(parts) == 3:
@@ -59,7 +59,7 @@ def _attribute(spec, p, message):
     for key, _, entry in p["sets"]:
         if key == field or key.startswith(field + ".") and field:
             text = what if key == field else f"{field}: {what}"
-            if len(spec.points_cache) > 1:
+            if npoints > 1:
                 text += f" (point: {describe(spec, p)})"
             return entry, text
     # A combination the config rejects on a key no entry gave (a default).
@@ -90,7 +90,6 @@ class Plan:
         self.spec, self.stochz = spec, stochz
         self.identity = stochz_identity(stochz)
         pts = spec.points()
-        spec.points_cache = pts
         bpts = [spec.baseline_point(p) for p in pts] if spec.baseline else []
 
         # One validation entry per distinct (scene, preset, --set list).
@@ -127,7 +126,7 @@ class Plan:
         for p in pts + bpts:
             d = point_lines[p["_v"]]
             if "error" in d:
-                entry, what = _attribute(spec, p, d["error"])
+                entry, what = _attribute(spec, p, d["error"], len(pts))
                 raise SpecError(spec.path, entry, what)
 
         scene_ids = [sha256_file(f) if f else "embedded" for f in spec.scene_files]
