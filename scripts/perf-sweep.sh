@@ -50,5 +50,7 @@ pw, pc = (w1 - w20) / 20, (c1 - c20) / 20
 print(f"  per point: wall bare {b / 40:.3f} s, engine {pw:.3f} s ({100 * (pw / (b / 40) - 1):+.1f}%); "
       f"CPU bare {cb / 40:.3f} s, engine {pc:.3f} s ({100 * (pc / (cb / 40) - 1):+.1f}%); "
       f"fixed cost: wall {w1 - 40 * pw:.1f} s, CPU {c1 - 40 * pc:.1f} s")
+print(f"  CPU of all processes: --workers 1 {c1:.1f} s, bare loop {cb:.1f} s: +{c1 - cb:.1f} s "
+      f"({100 * (c1 / cb - 1):+.1f}%, {(c1 - cb) / 40:.3f} s a point with the fixed cost spread over the 40)")
 PY
 done
