@@ -31,6 +31,7 @@ struct Config {
         double feedback_latency_ns = 100.0; // feedback: extra delay of a zmax message on its way to HiZ
         uint64_t feedback_delay_tiles = 0;  // feedback: then waits until this many more tiles passed HiZ (Paper IV Fig. 7 FIFO)
         std::string feedback_trigger = "update";  // feedback: a message per tile update | per depth-cache eviction of the tile
+        std::string core = "cpp";  // ZMASK test and update: cpp (rtl_models/hiz_zmask) | rtl (Verilated rtl/zmask_hiz.sv, tlm/hiz_zmask_rtl.h)
     } hiz;
     struct Codec {
         std::string name = "raw";          // raw | depth_offset | plane | combined | anchor | aham11 | aham11_do | gpe
@@ -88,6 +89,8 @@ struct Config {
         std::string tile_split = "time";   // how n < spp splits a pixel's samples: time | lens
         uint32_t defocus_coefficients = 8; // 8 (Paper III Eq. 32) or 6 (its addendum, corrected)
         std::string descriptor_origin = "screen";  // screen (Paper III) | grid8 (re-based per 8x8 block)
+        std::string traversal = "hull";    // 5D sample traversal: hull (time-bin bounds, fp32 test) | brute (the reference)
+        uint32_t sample_table_mb = 64;     // hull: byte budget of the per-tile (t, u, v) tables
         uint32_t samples_per_cycle = 16;
         uint32_t setup_cycles = 2;
         uint32_t fifo_depth = 8;
