@@ -74,6 +74,10 @@ void run_path(benchmark::State& state, int kind, bool hull = true) {
     TriangleSetup s;
     TileCoverage cov;
     std::vector<uint32_t> words(size_t(f.geo.samples_per_tile()), clear_word(DepthFormat::Unorm24));
+    // As the rasterizer does in LT: the hull traversal keeps each covered sample's depth
+    // word and the depth test takes it instead of evaluating the depth function again.
+    std::vector<uint32_t> raster_words(size_t(f.geo.samples_per_tile()));
+    cov.words = hull ? raster_words.data() : nullptr;
     uint64_t samples = 0, wrong_kind = 0;
     for (auto _ : state) {
         for (const ClipTriangle& t : f.tris[kind]) {
@@ -84,7 +88,8 @@ void run_path(benchmark::State& state, int kind, bool hull = true) {
             for (int ty = s.py0 / 8; ty <= s.py1 / 8; ++ty)
                 for (int tx = s.px0 / 8; tx <= s.px1 / 8; ++tx) {
                     if (!rasterize_tile(s, f.pat, f.geo, DepthFormat::Unorm24, tx, ty, cov)) continue;
-                    samples += uint64_t(depth_test_tile(s, cov, f.pat, f.geo, DepthFormat::Unorm24, false, words.data()).tested);
+                    samples += uint64_t(depth_test_tile(s, cov, f.pat, f.geo, DepthFormat::Unorm24, false, words.data(),
+                                                               cov.has_words ? cov.words : nullptr).tested);
                 }
         }
     }
