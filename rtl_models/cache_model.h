@@ -40,6 +40,9 @@ public:
     uint64_t addr_of(const Slot& s) const { return line(s).tag; }
     bool is_valid(const Slot& s) const { return line(s).valid; }
     void invalidate(const Slot& s) { line(s).valid = false; line(s).dirty = false; }
+    void invalidate_all() {
+        for (Line& l : lines_) l.valid = l.dirty = false;
+    }
 
     // Every valid dirty line, for a flush; clears their dirty bits.
     template <class F> void for_each_dirty(F&& f) {

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "tlm/activity.h"
+#include "tlm/port_extensions.h"
 #include "tlm/trace.h"
 #include "tlm/watchdog.h"
 
@@ -33,6 +34,7 @@ AtMemoryBus::AtMemoryBus(sc_module_name name, uint64_t bytes, sc_time slot, sc_t
     : sc_module(name), clients("clients"), store_(bytes, 0), slot_(slot), latency_(read_latency),
       req_peq_(this, &AtMemoryBus::req_cb), resp_peq_(this, &AtMemoryBus::resp_cb) {
     clients.register_nb_transport_fw(this, &AtMemoryBus::nb_transport_fw);
+    clients.register_transport_dbg(this, &AtMemoryBus::transport_dbg);
     SC_HAS_PROCESS(AtMemoryBus);
     SC_METHOD(grant);
     sensitive << grant_ev_;
@@ -143,8 +145,9 @@ void AtMemoryBus::grant() {
     const uint64_t a = gp.get_address(), len = gp.get_data_length();
     const sc_time now = sc_time_stamp();
     wait_ += now - tag(*r.gp).since;
+    ++(gp.is_write() ? writes_ : reads_);
     if (timing_only_) {
-        const Stream s = map_.stream_of(a);
+        const Stream s = stream_of(gp, map_);
         timing_.transfer(s, now, uint32_t(len));
         gp.set_response_status(tlm::TLM_OK_RESPONSE);
         if (act_queue_ >= 0) {
@@ -186,9 +189,18 @@ void AtMemoryBus::slot_end() {
         lat = gp->is_read() && done_ps > now_ps ? sc_time(double(done_ps - now_ps), SC_PS) : SC_ZERO_TIME;
     }
     if (timing_only_)
-        timing_.latency(map_.stream_of(gp->get_address()), gp->is_write(), (now + lat - tag(*gp).since).to_seconds() * 1e9);
+        timing_.latency(stream_of(*gp, map_), gp->is_write(), (now + lat - tag(*gp).since).to_seconds() * 1e9);
     resp_peq_.notify(*gp, tlm::BEGIN_RESP, lat);
     grant_ev_.notify(SC_ZERO_TIME);
+}
+
+unsigned int AtMemoryBus::transport_dbg(int, tlm::tlm_generic_payload& gp) {
+    if (debug_) return debug_(gp);
+    const uint64_t a = gp.get_address(), len = gp.get_data_length();
+    if (timing_only_ || a + len > store_.size() || a + len < a) return 0;
+    if (gp.is_read()) std::memcpy(gp.get_data_ptr(), &store_[a], len);
+    else if (gp.is_write()) std::memcpy(&store_[a], gp.get_data_ptr(), len);
+    return unsigned(len);
 }
 
 void AtMemoryBus::resp_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase&) {

@@ -19,6 +19,7 @@
 // time order (so the DRAM sees requests in arrival order).
 #pragma once
 #include <deque>
+#include <functional>
 #include <unordered_map>
 #include <vector>
 
@@ -52,7 +53,7 @@ public:
 
     // slot: one transaction's data transfer; read_latency: the memory's, after the slot.
     AtMemoryBus(sc_core::sc_module_name name, uint64_t bytes, sc_time slot, sc_time read_latency);
-    // Pipeline bus (timing only): streams by `map`, latency fixed or from `dram` (may be null).
+    // Pipeline bus (timing only): streams by StreamTag or else `map`, latency fixed or from `dram` (may be null).
     AtMemoryBus(sc_core::sc_module_name name, const MemoryMap& map, sc_time slot, sc_time read_latency,
                 DramModel* dram);
     // memory.bus_busy_ns, memory.bus_wait_ns, memory.latency.*, memory.series.*
@@ -66,14 +67,23 @@ public:
     void debug_stall_after(uint64_t after) { stall_after_ = after; }
     bool idle() const { return !in_slot_ && waiting_.empty() && held_.empty(); }
 
+    // Debug transport (the data of a pipeline's functional-first accesses):
+    // to `f` (the memory that holds the data) instead of the bus's own store.
+    void set_debug(std::function<unsigned int(tlm::tlm_generic_payload&)> f) { debug_ = std::move(f); }
+
     uint8_t* data() { return store_.data(); }
     uint64_t granted() const { return granted_; }
+    uint64_t reads() const { return reads_; }    // granted reads and writes
+    uint64_t writes() const { return writes_; }
     sc_time busy_time() const { return busy_; }
     size_t max_waiting() const { return max_waiting_; }
 
 private:
     struct Req { tlm::tlm_generic_payload* gp; int id; uint64_t seq; };
     tlm::tlm_sync_enum nb_transport_fw(int id, tlm::tlm_generic_payload& gp, tlm::tlm_phase& ph, sc_time& d);
+    unsigned int transport_dbg(int id, tlm::tlm_generic_payload& gp);
+    std::function<unsigned int(tlm::tlm_generic_payload&)> debug_;
+    uint64_t reads_ = 0, writes_ = 0;
     void req_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase& ph);
     void resp_cb(tlm::tlm_generic_payload& gp, const tlm::tlm_phase& ph);
     void grant();

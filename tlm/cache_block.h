@@ -78,6 +78,10 @@ public:
         return memory_access(tlm::TLM_WRITE_COMMAND, addr, data, at);
     }
     uint64_t dropped() const { return dropped_; }
+    // Between frames of a sequence (after flush(): every line is clean):
+    // forget every line, so the next frame's fast clear is not hidden by a
+    // cached copy of the old header or coarse entry.
+    void invalidate_all() { model_.invalidate_all(); }
     // timing.mode=at: record each access (and flushed line) for the AT cache `id` (tlm/at_job.h).
     void set_at_id(AtCacheId id) { at_id_ = id; }
 

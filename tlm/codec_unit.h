@@ -85,6 +85,13 @@ public:
     // The depth unit works on `tile` from its header read to its header write:
     // the hybrid eviction hook leaves that tile alone meanwhile.
     void begin_tile(uint32_t tile) { busy_tile_ = int64_t(tile); }
+    // The next frame of a sequence starts (caches flushed and emptied): no
+    // tile keeps functions or a cached context from the old frame.
+    void begin_frame() {
+        resident_.clear();
+        ctx_tile_ = -1;
+        busy_tile_ = -1;
+    }
     void end_tile() { busy_tile_ = -1; }
 
     // Post-cache function codecs (Paper I: "we performed the compression

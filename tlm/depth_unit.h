@@ -68,6 +68,10 @@ public:
     // its feedback leaves when the stage has finished the tile (deliver_feedback).
     void attach_at(AtDepthStage* stage) { at_ = stage; }
     void deliver_feedback(const FeedbackMessage& m);
+    // The next frame of a sequence starts: no tile has bounds left to send.
+    void begin_frame() {
+        for (UnsentBounds& u : unsent_) u = UnsentBounds{};
+    }
 
 private:
     void on_tile(TileTxn& t, sc_time& delay);

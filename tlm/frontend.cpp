@@ -11,7 +11,7 @@ namespace stochz {
 using namespace sc_core;
 
 GeometryFrontEnd::GeometryFrontEnd(sc_module_name name, const Scene& scene, const Config& cfg)
-    : sc_module(name), triangles_out("triangles_out"), scene_(scene), timed_(cfg.timed()), at_mode_(cfg.at()),
+    : sc_module(name), triangles_out("triangles_out"), scene_(&scene), timed_(cfg.timed()), at_mode_(cfg.at()),
       per_triangle_(cycles(cfg.frontend.cycles_per_triangle, cfg.timing.clock_mhz)) {
     tlm_utils::tlm_quantumkeeper::set_global_quantum(sc_time(cfg.timing.quantum_ns, SC_NS));
     qk_.reset();
@@ -24,49 +24,36 @@ GeometryFrontEnd::GeometryFrontEnd(sc_module_name name, const Scene& scene, cons
 }
 
 void GeometryFrontEnd::run() {
+    if (program) {  // a frame sequence (tlm/pipeline.h) drives draw() and deliver()
+        program();
+        finished_ = true;
+        return;
+    }
+    const sc_time t = draw(*scene_, sc_time_stamp());
+    frame_end_ = on_frame_end ? on_frame_end(timed_ ? t : sc_time_stamp()) : t;
+    finished_ = true;
+}
+
+sc_time GeometryFrontEnd::draw(const Scene& scene, sc_time t) {
     using clock = std::chrono::steady_clock;
     const auto wall0 = clock::now();
     auto last_print = wall0;
     bool printed = false;
-    const size_t total = scene_.triangle_count();
+    const size_t total = scene.triangle_count();
     size_t source_done = 0;
     std::vector<ClipTriangle> batch;
     TriangleTxn txn;
     uint32_t id = 0;
-    sc_time t = sc_time_stamp();
-    for (size_t d = 0; d < scene_.draws.size(); ++d) {
+    for (size_t d = 0; d < scene.draws.size(); ++d) {
         batch.clear();
-        transform_and_clip_draw(scene_, d, batch, stats_);
-        const size_t draw_base = source_done, draw_tris = scene_.draws[d].mesh->triangle_count();
+        transform_and_clip_draw(scene, d, batch, stats_);
+        const size_t draw_base = source_done, draw_tris = scene.draws[d].mesh->triangle_count();
         source_done += draw_tris;
         for (size_t bi = 0; bi < batch.size(); ++bi) {
-            const ClipTriangle& tri = batch[bi];
-            if (kept_) kept_->push_back(tri);
-            txn.tri = tri;
+            txn.tri = batch[bi];
             txn.id = id++;
             if (timed_) t += per_triangle_;
-            sc_time delay = timed_ && !at_mode_ ? t - sc_time_stamp() : SC_ZERO_TIME;
-            if (at_mode_) {
-                if (t > sc_time_stamp()) wait(t - sc_time_stamp());
-                at_send(txn);
-            } else {
-                triangles_out.send(txn, delay);
-            }
-            ++sent_;
-            StallNote::progress().store(sent_, std::memory_order_relaxed);
-            if (after_triangle) after_triangle();
-            if (at_mode_) {
-                t = sc_time_stamp();  // taken by the rasterizer's FIFO
-                committed_ = t;
-            } else if (timed_) {
-                t = sc_time_stamp() + delay;  // accepted by the rasterizer
-                committed_ = t;
-                qk_.set(t - sc_time_stamp());
-                if (qk_.need_sync()) {
-                    ++syncs_;
-                    qk_.sync();
-                }
-            }
+            t = deliver(txn, t, true);
             if (progress_ && (sent_ & 1023) == 0) {
                 auto now = clock::now();
                 if (now - wall0 > std::chrono::seconds(2) && now - last_print > std::chrono::milliseconds(250)) {
@@ -81,8 +68,36 @@ void GeometryFrontEnd::run() {
         }
     }
     if (printed) std::fprintf(stderr, "\rstochz: %zu/%zu source triangles, flushing caches\n", total, total);
-    frame_end_ = on_frame_end ? on_frame_end(timed_ ? t : sc_time_stamp()) : t;
-    finished_ = true;
+    return t;
+}
+
+sc_time GeometryFrontEnd::deliver(TriangleTxn& txn, sc_time t, bool keeper) {
+    if (kept_) kept_->push_back(txn.tri);
+    sc_time delay = timed_ && !at_mode_ ? t - sc_time_stamp() : SC_ZERO_TIME;
+    if (at_mode_) {
+        if (t > sc_time_stamp()) wait(t - sc_time_stamp());
+        at_send(txn);
+    } else {
+        triangles_out.send(txn, delay);
+    }
+    ++sent_;
+    StallNote::progress().store(sent_, std::memory_order_relaxed);
+    if (after_triangle) after_triangle();
+    if (at_mode_) {
+        t = sc_time_stamp();  // taken by the rasterizer's FIFO
+        committed_ = t;
+    } else if (timed_) {
+        t = sc_time_stamp() + delay;  // accepted by the rasterizer
+        committed_ = max_t(committed_, t);
+        if (keeper) {
+            qk_.set(t - sc_time_stamp());
+            if (qk_.need_sync()) {
+                ++syncs_;
+                qk_.sync();
+            }
+        }
+    }
+    return t;
 }
 
 void GeometryFrontEnd::at_send(TriangleTxn& txn) {

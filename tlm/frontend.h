@@ -38,6 +38,18 @@ public:
     // Called after the last triangle with the time it was accepted; returns
     // the end of the frame (after flushes).
     std::function<sc_time(const sc_time&)> on_frame_end;
+    // When set, the thread runs this instead of drawing the constructor's
+    // scene once: the pipeline's frame sequence (tlm/pipeline.h), which calls
+    // draw() per frame and sets the frame's end itself.
+    std::function<void()> program;
+    // Streams a scene's draws from local time `t`, ids from 0; returns when
+    // the last triangle was accepted (t if none).
+    sc_time draw(const Scene& scene, sc_time t);
+    // One triangle at local time `t` (LT: annotated, through the quantum
+    // keeper if `keeper`; AT: waits until t, then the four phases); returns
+    // when the rasterizer took it. Also the path of a user's front end.
+    sc_time deliver(TriangleTxn& txn, sc_time t, bool keeper);
+    void set_frame_end(const sc_time& t) { frame_end_ = t; }
     // Called after every triangle was accepted (e.g. to drain per-tile logs).
     std::function<void()> after_triangle;
     uint64_t sent() const { return sent_; }
@@ -57,7 +69,7 @@ private:
     void at_send(TriangleTxn& txn);
     tlm::tlm_generic_payload at_gp_;
     sc_core::sc_event at_taken_ev_;
-    const Scene& scene_;
+    const Scene* scene_;
     bool timed_;
     bool at_mode_ = false;  // timing.mode=at: no quantum keeper; waits in simulated time, sends on at_out
     sc_time per_triangle_;

@@ -351,6 +351,14 @@ CacheConfig HizUnit::cache_config(const Config& cfg) {
     return k;
 }
 
+void HizUnit::begin_frame() {
+    pending_.clear();
+    fifo_.clear();
+    sent_.clear();
+    std::fill(last_raise_.begin(), last_raise_.end(), 0u);
+    std::fill(culls_per_tile_.begin(), culls_per_tile_.end(), 0u);
+}
+
 void HizUnit::fast_clear(uint8_t* m) const {
     const uint32_t key = depth_key(format_, clear_word(format_));
     uint8_t cleared[kLineBytes];

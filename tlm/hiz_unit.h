@@ -116,6 +116,10 @@ public:
     }
     void report(nlohmann::json& stats) const;
     sc_time last_retire() const { return pipe_.last_retire(); }
+    // The next frame of a sequence starts (the previous one is flushed and
+    // read back): feedback still waiting and per-tile state of the old frame
+    // are dropped, the cull counts per tile start again.
+    void begin_frame();
     const std::vector<uint32_t>& culls_per_tile() const { return culls_per_tile_; }
 
 private:

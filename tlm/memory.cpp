@@ -5,7 +5,7 @@
 #include <cstring>
 
 #include "tlm/activity.h"
-#include "tlm/at_job.h"
+#include "tlm/port_extensions.h"
 #include "tlm/trace.h"
 #include "tlm/watchdog.h"
 
@@ -102,7 +102,17 @@ MemoryBus::MemoryBus(sc_module_name name, const MemoryMap& map, uint32_t transac
     }
 }
 
-void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
+void MemoryBus::b_transport(int id, tlm::tlm_generic_payload& gp, sc_time& delay) {
+    if (Fence* f = gp.get_extension<Fence>()) {
+        // End of an initiator's frame: its posted writes still waiting take
+        // their slots; the answer is when its last slot ends.
+        place_writes(UINT64_MAX, sc_time_stamp());
+        const sc_time end = size_t(id) < last_end_of_.size() ? last_end_of_[size_t(id)] : SC_ZERO_TIME;
+        delay = max_t(sc_time_stamp() + delay, end) - sc_time_stamp();
+        f->answered = true;
+        gp.set_response_status(tlm::TLM_OK_RESPONSE);
+        return;
+    }
     if (transactions_ >= stall_after_) {
         StallNote::set("bus (request queue never drains: timing.debug_stall=bus)");
         wait(never_);
@@ -111,9 +121,8 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
         gp.set_response_status(tlm::TLM_BURST_ERROR_RESPONSE);
         return;
     }
-    Stream s = map_.stream_of(gp.get_address());
+    const Stream s = stream_of(gp, map_);
     bytes_[int(s)][gp.is_write() ? 1 : 0] += transaction_bytes_;
-    if (AtRecorder* rec = AtRecorder::active()) rec->bus(gp.get_address(), gp.is_write());  // timing.mode=at
     ++transactions_;
     const sc_time arrival = sc_time_stamp() + delay;
     if (!timed_) {
@@ -125,7 +134,7 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
     place_writes(now.value(), now);  // no read can arrive before now
     if (gp.is_write()) {
         // Posted: the data lands now; the slot is placed in arrival order later.
-        pending_.push_back({arrival.value(), pending_seq_++, gp.get_address()});
+        pending_.push_back({arrival.value(), pending_seq_++, gp.get_address(), s, id});
         std::push_heap(pending_.begin(), pending_.end(), std::greater<PendingWrite>());
         sc_time d = arrival + slot_ - now;
         to_memory->b_transport(gp, d);
@@ -133,7 +142,7 @@ void MemoryBus::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
         return;
     }
     place_writes(arrival.value(), now);  // writes that arrived first go first
-    const sc_time start = place(gp.get_address(), false, arrival, now);
+    const sc_time start = place(gp.get_address(), s, id, false, arrival, now);
     delay = start + slot_ - now;
     to_memory->b_transport(gp, delay);
     timing_.latency(s, false, (sc_time_stamp() + delay - arrival).to_seconds() * 1e9);
@@ -148,8 +157,8 @@ void MemoryBus::place_writes(uint64_t upto, const sc_time& now) {
         // The calendar forgets intervals that end before the horizon: never
         // past now (a later read may arrive at now) nor past this write's
         // arrival (every interval it could overlap is still there).
-        const sc_time start = place(w.addr, true, a, a < now ? a : now);
-        timing_.latency(map_.stream_of(w.addr), true, (start + slot_ - a).to_seconds() * 1e9);
+        const sc_time start = place(w.addr, w.stream, w.id, true, a, a < now ? a : now);
+        timing_.latency(w.stream, true, (start + slot_ - a).to_seconds() * 1e9);
         if (write_timing_) write_timing_(w.addr, start + slot_);
     }
 }
@@ -159,10 +168,11 @@ sc_time MemoryBus::finish() {
     return last_end_;
 }
 
-sc_time MemoryBus::place(uint64_t addr, bool write, const sc_time& arrival, const sc_time& horizon) {
-    const Stream s = map_.stream_of(addr);
+sc_time MemoryBus::place(uint64_t addr, Stream s, int id, bool write, const sc_time& arrival, const sc_time& horizon) {
     const sc_time start = calendar_.book(arrival, slot_, horizon);
     last_end_ = max_t(last_end_, start + slot_);
+    if (last_end_of_.size() <= size_t(id)) last_end_of_.resize(size_t(id) + 1);
+    last_end_of_[size_t(id)] = max_t(last_end_of_[size_t(id)], start + slot_);
     if (check_order_) order_log_.emplace_back(arrival.value(), start.value());
     timing_.transfer(s, start, transaction_bytes_);
     if (act_queue_ >= 0) {

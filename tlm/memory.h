@@ -3,7 +3,10 @@
 // MemoryBus: fixed-size transactions (64 B), `bytes_per_cycle` at `clock_mhz`;
 // each transaction books its transfer slot on a SlotCalendar (order-
 // independent under temporal decoupling), then the memory's latency applies
-// to reads. Bytes are counted per stream (depth, HiZ, tile table) by address.
+// to reads. Bytes are counted per stream (depth, HiZ, tile table): the
+// transaction's StreamTag (tlm/port_extensions.h), else its address in the
+// map. A Fence (an initiator's frame end) places the posted writes still
+// waiting and answers with the end of that initiator's last slot.
 // Memory: the backing store the depth buffer is finally read from, with
 // either a fixed access latency or the DRAM model of rtl_models/dram_model.h
 // (channels, banks, open rows, JEDEC-style timings, refresh; docs/DRAM.md):
@@ -104,7 +107,7 @@ private:
     void b_transport(int id, tlm::tlm_generic_payload& gp, sc_time& delay);
     unsigned int transport_dbg(int id, tlm::tlm_generic_payload& gp);
     // Books one transaction's slot at `arrival` and records it; returns the slot's start.
-    sc_time place(uint64_t addr, bool write, const sc_time& arrival, const sc_time& horizon);
+    sc_time place(uint64_t addr, Stream s, int id, bool write, const sc_time& arrival, const sc_time& horizon);
     // Posted writes wait (by arrival) until no read can come before them:
     // they are placed before any read that arrives at or after them, and once
     // the kernel's time has passed them. So under temporal decoupling a
@@ -113,6 +116,8 @@ private:
     // in call order; they are served in arrival order, as on the AT bus.
     struct PendingWrite {
         uint64_t arrival, seq, addr;
+        Stream stream;
+        int id;  // the initiator (clients socket index)
         bool operator>(const PendingWrite& o) const { return arrival != o.arrival ? arrival > o.arrival : seq > o.seq; }
     };
     std::vector<PendingWrite> pending_;  // min-heap
@@ -120,6 +125,7 @@ private:
     void place_writes(uint64_t upto, const sc_time& now);
     std::function<void(uint64_t, const sc_time&)> write_timing_;
     sc_time last_end_;
+    std::vector<sc_time> last_end_of_;  // per initiator: the end of its last slot (a Fence's answer)
     MemoryMap map_;
     uint32_t transaction_bytes_;
     sc_time slot_;

@@ -32,6 +32,8 @@ public:
                const TileGeometry& geo, const DepthGlobals& globals = DepthGlobals{});
     void report(nlohmann::json& stats) const;
     sc_time last_retire() const { return pipe_.last_retire(); }
+    // The depth-function constants of the next frame of a sequence (camera, lens).
+    void set_globals(const DepthGlobals& g) { globals_ = g; }
 
     // timing.mode=at: the input FIFO is a four-phase target (BEGIN_REQ
     // carries a TriangleTxn, END_REQ when the FIFO takes a copy) drained by

@@ -1,6 +1,8 @@
-// The system top: instantiates and binds every block (the module graph of
-// docs/ARCHITECTURE.md), runs one frame and reads the final depth buffer back
-// from the memory model through the tile table and the codec.
+// One frame the way the CLI runs it: a DepthPipeline (tlm/pipeline.h: every
+// block of the module graph in docs/ARCHITECTURE.md, bound in one place)
+// bound to the built-in MemorySystem (tlm/memory_system.h), through the same
+// public API a user's sc_main uses (docs/LIBRARY.md). The final depth buffer
+// is read back from the memory model through the tile table and the codec.
 //
 //   GeometryFrontEnd -> Rasterizer -> HizUnit -> DepthUnit
 //                                       |   ^         |   |
@@ -23,6 +25,7 @@
 #include "rtl_models/triangle.h"
 #include "tlm/config.h"
 #include "tlm/hiz_unit.h"
+#include "tlm/pipeline.h"
 
 namespace stochz {
 
@@ -34,24 +37,7 @@ struct RunOptions {
     size_t vcd_max_events = 0;    // > 0: record signal changes for trace.vcd (--trace vcd)
 };
 
-struct FrameResult {
-    int width = 0, height = 0, spp = 0;
-    std::vector<uint32_t> depth;   // depth.bin order: row-major pixels, then sample index
-    std::vector<ClipTriangle> triangles;
-    std::vector<CoarseDecisionRecord> decisions;
-    std::vector<uint32_t> hiz_culls_per_tile;   // per screen tile, summed over sample groups
-    std::vector<CoarseEntry> coarse;            // final coarse buffer, by tile index
-    TileGeometry tile_geometry;
-    // Per tile at the end of the frame (tile index order): codec mode (0xff =
-    // clear) and bytes stored in memory; mode_names[m] for modes 0-15.
-    std::vector<uint8_t> tile_modes;
-    std::vector<uint32_t> tile_stored_bytes;
-    std::vector<std::string> mode_names;
-    nlohmann::json stats;                       // nested, every stats.json key
-    std::string hash;
-    std::string trace_json;                     // with RunOptions::trace_max_events
-    std::string vcd;                            // with RunOptions::vcd_max_events
-};
+// FrameResult: tlm/pipeline.h.
 
 // The tile layout of a frame: size, tiles, sample groups (with the pattern's strata).
 TileGeometry make_tile_geometry(const Config& cfg, int width, int height);
@@ -62,6 +48,8 @@ DepthGlobals frame_depth_globals(const Scene& scene, const Config& cfg);
 // Applies scene.width/height overrides from the config.
 Scene resolve_scene_size(Scene s, const Config& cfg);
 
+// stats: the pipeline's frame stats, the memory system's and the run's
+// (series.queue.*, frame.peak_rss_kb), with `resolved_config` as "config".
 FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::json& resolved_config,
                       const RunOptions& opt);
 

@@ -321,11 +321,12 @@ TEST(Cli, PerfettoTraceHoldsEveryBlocksTimeline) {
     ASSERT_EQ(r.rc, 0) << r.err;
     double last_end = 0;
     auto per_track = perfetto_events_per_block(out + "/trace.json", last_end);
-    for (const char* b : {"stochz.rasterizer", "stochz.hiz", "stochz.depth_unit", "stochz.depth_cache", "stochz.bus"})
+    for (const char* b : {"stochz.rasterizer", "stochz.hiz", "stochz.depth_unit", "stochz.depth_cache", "memory_system.bus"})
         EXPECT_GT(per_track[b], 0u) << b;
-    // As many rasterizer events as triangles, bus events as transactions.
+    // As many rasterizer events as triangles, bus events as transactions (the
+    // bus is the built-in MemorySystem's, bound to the pipeline "stochz").
     EXPECT_EQ(per_track["stochz.rasterizer"], r.stats["raster"]["triangles_in"].get<size_t>());
-    EXPECT_EQ(per_track["stochz.bus"], r.stats["memory"]["transactions"].get<size_t>());
+    EXPECT_EQ(per_track["memory_system.bus"], r.stats["memory"]["transactions"].get<size_t>());
     EXPECT_EQ(per_track["stochz.depth_unit"], r.stats["ztest"]["tiles"].get<size_t>());
     // Nothing ends after the frame.
     EXPECT_LE(last_end, r.stats["frame"]["simulated_ns"].get<double>() / 1e3 + 1e-6);
@@ -341,7 +342,7 @@ TEST(Cli, PerfettoTraceInApproximatelyTimedMode) {
     double last_end = 0;
     auto per_track = perfetto_events_per_block(out + "/trace.json", last_end);
     EXPECT_EQ(per_track["stochz.rasterizer"], r.stats["raster"]["triangles_in"].get<size_t>());
-    EXPECT_EQ(per_track["stochz.at_bus"], r.stats["memory"]["transactions"].get<size_t>());
+    EXPECT_EQ(per_track["memory_system.at_bus"], r.stats["memory"]["transactions"].get<size_t>());
     EXPECT_EQ(per_track["stochz.at_depth"], r.stats["ztest"]["tiles"].get<size_t>());
     EXPECT_EQ(per_track["stochz.at_hiz"], r.stats["hiz"]["tiles_tested"].get<size_t>());
     EXPECT_GT(per_track["stochz.at_depth_cache"], 0u) << "misses";
