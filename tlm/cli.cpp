@@ -82,37 +82,9 @@ struct Inputs {
 
 Inputs load_inputs(const Args& a) {
     Inputs in;
-    in.resolved = default_config_json();
-    // The same layers over a copy whose quantum is a sentinel tell whether
-    // the user chose a quantum at all (the quantum rule, docs/TIMING.md).
-    nlohmann::json probe = default_config_json();
-    probe["timing"]["quantum_ns"] = -1.0;
-    if (!a.preset.empty()) {
-        const Preset* p = find_preset(a.preset);
-        if (!p) throw input_error("--preset", a.preset, "unknown preset (see `stochz presets`)");
-        merge_config(in.resolved, p->patch, "preset " + p->name);
-        merge_config(probe, p->patch, "preset " + p->name);
-    }
-    std::string cfg_file = "<defaults>";
-    if (!a.config.empty()) {
-        nlohmann::json file = read_json_file(a.config);
-        merge_config(in.resolved, file, a.config);
-        merge_config(probe, file, a.config);
-        cfg_file = a.config;
-    }
-    for (const auto& s : a.sets) {
-        apply_set(in.resolved, s);
-        apply_set(probe, s);
-    }
-    const std::string src = a.sets.empty() ? cfg_file : cfg_file + " + --set";
-    in.cfg = parse_config(in.resolved, src);
-    // No quantum given: the default 1 us, or the shortest feedback loop if shorter.
-    const double loop = shortest_loop_latency_ns(in.cfg);
-    if (probe["timing"]["quantum_ns"].get<double>() < 0 && loop > 0 && in.cfg.timing.quantum_ns > loop) {
-        in.resolved["timing"]["quantum_ns"] = loop;
-        in.cfg.timing.quantum_ns = loop;
-    }
-    check_quantum_rule(in.cfg, src);
+    ResolvedConfig rc = resolve_config(a.preset, a.config, a.sets);  // the library's layering (docs/LIBRARY.md)
+    in.cfg = rc.cfg;
+    in.resolved = std::move(rc.json);
     if (!a.trace.empty()) {
         if (a.trace != "vcd" && a.trace != "perfetto")
             throw input_error("command line", "--trace", "unknown value \"" + a.trace + "\" (expected vcd | perfetto)");

@@ -448,4 +448,40 @@ const Preset* find_preset(const std::string& name) {
     return nullptr;
 }
 
+ResolvedConfig resolve_config(const std::string& preset, const std::string& file, const std::vector<std::string>& sets) {
+    ResolvedConfig r;
+    r.json = default_config_json();
+    // The same layers over a copy whose quantum is a sentinel tell whether
+    // the user chose a quantum at all (the quantum rule, docs/TIMING.md).
+    nlohmann::json probe = default_config_json();
+    probe["timing"]["quantum_ns"] = -1.0;
+    if (!preset.empty()) {
+        const Preset* p = find_preset(preset);
+        if (!p) throw input_error("--preset", preset, "unknown preset (see `stochz presets`)");
+        merge_config(r.json, p->patch, "preset " + p->name);
+        merge_config(probe, p->patch, "preset " + p->name);
+    }
+    std::string cfg_file = "<defaults>";
+    if (!file.empty()) {
+        nlohmann::json f = read_json_file(file);
+        merge_config(r.json, f, file);
+        merge_config(probe, f, file);
+        cfg_file = file;
+    }
+    for (const auto& s : sets) {
+        apply_set(r.json, s);
+        apply_set(probe, s);
+    }
+    const std::string src = sets.empty() ? cfg_file : cfg_file + " + --set";
+    r.cfg = parse_config(r.json, src);
+    // No quantum given: the default 1 us, or the shortest feedback loop if shorter.
+    const double loop = shortest_loop_latency_ns(r.cfg);
+    if (probe["timing"]["quantum_ns"].get<double>() < 0 && loop > 0 && r.cfg.timing.quantum_ns > loop) {
+        r.json["timing"]["quantum_ns"] = loop;
+        r.cfg.timing.quantum_ns = loop;
+    }
+    check_quantum_rule(r.cfg, src);
+    return r;
+}
+
 }  // namespace stochz

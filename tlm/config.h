@@ -156,4 +156,15 @@ struct Preset {
 const std::vector<Preset>& presets();
 const Preset* find_preset(const std::string& name);
 
+// The CLI's layering in one call (docs/LIBRARY.md): defaults, then `preset`,
+// then the JSON `file`, then each "key.path=value" of `sets`; the quantum
+// rule applied (a quantum nobody chose is lowered to the shortest feedback
+// loop; docs/TIMING.md). Empty preset / file: none. InputError on bad input.
+struct ResolvedConfig {
+    Config cfg;
+    nlohmann::json json;  // the resolved tree (stats.json "config")
+};
+ResolvedConfig resolve_config(const std::string& preset = "", const std::string& file = "",
+                              const std::vector<std::string>& sets = {});
+
 }  // namespace stochz
