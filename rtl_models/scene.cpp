@@ -8,6 +8,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "errors.h"
+#include "json_util.h"
 #include "gltf_loader.h"
 
 namespace stochz {
@@ -43,7 +44,7 @@ glm::dmat4 make_look_at(const glm::dvec3& eye, const glm::dvec3& target, const g
 
 namespace {
 
-Scene load_bare_gltf(const std::string& path) {
+Scene load_bare_gltf(const std::string& path, double open = 0.0, double close = 0.0) {
     Scene s;
     s.name = loader_detail::file_stem(path);
     s.source = path;
@@ -51,6 +52,8 @@ Scene load_bare_gltf(const std::string& path) {
     s.height = 600;
     const double aspect = double(s.width) / double(s.height);
     GltfOptions opt;
+    opt.time_open = s.shutter_open = open;
+    opt.time_close = s.shutter_close = close;
     const GltfResult r = append_gltf(path, opt, s);
     if (s.draws.empty()) throw input_error(path, "", "no triangle geometry in the scene");
     if (!r.cameras.empty()) {
@@ -74,6 +77,19 @@ Scene load_scene_file(const std::string& path) {
     }
     if (ext == ".gltf" || ext == ".glb") return load_bare_gltf(path);
     throw input_error(path, "", "unknown scene file extension \"" + ext + "\" (expected .json, .gltf or .glb)");
+}
+
+Scene load_scene_file_at(const std::string& path, double open, double close) {
+    if (!(std::isfinite(open) && std::isfinite(close) && close >= open))
+        throw input_error(path, "shutter", "open and close must be finite, close >= open");
+    const std::string ext = loader_detail::lower_ext(path);
+    if (ext == ".gltf" || ext == ".glb") return load_bare_gltf(path, open, close);
+    if (ext != ".json") return load_scene_file(path);  // the usual error
+    const std::string text = loader_detail::read_file(path, size_t(64) << 20);
+    nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+    if (j.is_discarded() || !j.is_object()) return load_scene_json_text(text, loader_detail::dir_name(path), path);
+    j["shutter"] = {{"open", open}, {"close", close}};
+    return load_scene_json_text(j.dump(), loader_detail::dir_name(path), path);
 }
 
 const char* default_scene_json() {

@@ -106,6 +106,11 @@ glm::dmat4 make_look_at(const glm::dvec3& eye, const glm::dvec3& target, const g
 // framing the bounds unless the file has a camera). Throws InputError.
 Scene load_scene_file(const std::string& path);
 
+// The same with the shutter at [open, close] (animation seconds) instead of
+// the file's own: its glTF animations are evaluated there (a bare .gltf/.glb,
+// or the glTF objects of a scene JSON). One frame of an animation sequence.
+Scene load_scene_file_at(const std::string& path, double shutter_open, double shutter_close);
+
 // Parse scene JSON text; base_dir resolves relative asset paths, file names the
 // source in error messages.
 Scene load_scene_json_text(const std::string& text, const std::string& base_dir,
