@@ -28,20 +28,23 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 # rtl_models/: untimed, bit-accurate cores. Plain C++; never includes SystemC.
 file(GLOB STOCHZ_RTL_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/rtl_models/*.cpp)
 add_library(stochz_rtl STATIC ${STOCHZ_RTL_SOURCES})
-target_include_directories(stochz_rtl PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(stochz_rtl PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}>)
 target_link_libraries(stochz_rtl PUBLIC nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF PkgConfig::STB)
 
 # tlm/: the SystemC modules, the system top and the CLI.
 file(GLOB STOCHZ_TLM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tlm/*.cpp)
 list(REMOVE_ITEM STOCHZ_TLM_SOURCES ${CMAKE_SOURCE_DIR}/tlm/main.cpp)
 add_library(stochz_tlm STATIC ${STOCHZ_TLM_SOURCES})
-target_include_directories(stochz_tlm PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(stochz_tlm PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}>)
 target_compile_definitions(stochz_tlm PUBLIC SC_INCLUDE_DYNAMIC_PROCESSES
                            STOCHZ_VERSION="${PROJECT_VERSION}")
 target_link_libraries(stochz_tlm PUBLIC stochz_rtl PkgConfig::SYSTEMC)
 
 add_executable(stochz tlm/main.cpp)
 target_link_libraries(stochz PRIVATE stochz_tlm)
+
+# Public headers, cmake --install, find_package(stochz), stochz.pc (docs/LIBRARY.md).
+include(cmake/StochzInstall.cmake)
 
 if(STOCHZ_BUILD_TESTS)
   enable_testing()
