@@ -143,6 +143,7 @@ struct DepthPipeline::Impl {
     std::vector<uint8_t> image;  // the pipeline's memory as read back (and the fast clear's source)
     bool all_done = false;
     size_t source_triangles = 0;
+    sc_time scheduled_end;  // the current frame's end, once known (the watchdog's committed time)
     // A user's front end on triangles_in.
     bool external = false, ext_end = false;
     sc_time ext_end_time;
@@ -167,7 +168,7 @@ struct DepthPipeline::Impl {
                    max_t(sc_time(cfg.timing.stall_ns, SC_NS), 2 * sc_time(cfg.timing.quantum_ns, SC_NS)),
                    sc_time(cfg.timing.watchdog_sim_ns, SC_NS),
                    [this] { return frontend.sent() + port.transactions() + port.responses(); },
-                   [this] { return frontend.committed(); },
+                   [this] { return max_t(frontend.committed(), scheduled_end); },
                    [this] {
                        std::ostringstream o;
                        o << "frontend sent " << frontend.sent() << " triangles (frame " << frames.size() << ": "
@@ -295,7 +296,9 @@ struct DepthPipeline::Impl {
             }
             sc_time end = at_mode ? at_frame_end() : lt_frame_end(cfg.timed() ? last : sc_time_stamp());
             if (!cfg.timed()) end = sc_time_stamp();
-            // The frame is over in simulated time before it is read back.
+            // The frame is over in simulated time before it is read back
+            // (LT: its flush was booked up to `end`; not a stall meanwhile).
+            scheduled_end = end;
             if (end > sc_time_stamp()) sc_core::wait(end - sc_time_stamp());
             finish_frame(f, start, end, std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
             if (external) {
