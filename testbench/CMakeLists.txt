@@ -22,6 +22,11 @@ add_dependencies(stochz_sc_tests stochz)
 gtest_discover_tests(stochz_sc_tests DISCOVERY_TIMEOUT 120
                      PROPERTIES ENVIRONMENT "SC_COPYRIGHT_MESSAGE=DISABLE")
 
+# The installed library as a user gets it (docs/LIBRARY.md): cmake --install
+# into a fresh prefix, then examples/ configured, built and run out of tree.
+add_test(NAME Library.InstalledExamples COMMAND ${CMAKE_SOURCE_DIR}/scripts/test-examples.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(Library.InstalledExamples PROPERTIES TIMEOUT 900)
+
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
   file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
