@@ -140,7 +140,11 @@ struct DepthPipeline::Impl {
     std::deque<FrameRequest> queue;
     std::vector<FrameResult> frames;
     FrameResult cur;
-    std::vector<uint8_t> image;  // the pipeline's memory as read back (and the fast clear's source)
+    // The HiZ and tile-table regions as read back (and the fast clear's
+    // source), at their own addresses: the depth region below them is never
+    // touched here (tiles are read back one at a time), so it costs no memory.
+    std::unique_ptr<uint8_t[]> image;
+    std::vector<uint8_t> tile_buf;
     bool all_done = false;
     size_t source_triangles = 0;
     sc_time scheduled_end;  // the current frame's end, once known (the watchdog's committed time)
@@ -345,11 +349,12 @@ struct DepthPipeline::Impl {
     // and every coarse entry the clear depth. Done by the previous frame's
     // clear command, so not counted as this frame's traffic: debug writes.
     void fast_clear() {
-        if (image.size() != map.end) image.assign(map.end, 0);
+        if (!image) image.reset(new uint8_t[map.end]);
+        std::memset(image.get() + map.hiz_base, 0, map.end - map.hiz_base);
         const uint32_t h = TileHeader{}.pack();
-        for (uint64_t i = 0; i < map.tile_count; ++i) std::memcpy(image.data() + map.header_addr(i), &h, 4);
-        hiz.fast_clear(image.data());
-        port.debug_write(map.hiz_base, image.data() + map.hiz_base, map.end - map.hiz_base);
+        for (uint64_t i = 0; i < map.tile_count; ++i) std::memcpy(image.get() + map.header_addr(i), &h, 4);
+        hiz.fast_clear(image.get());
+        port.debug_write(map.hiz_base, image.get() + map.hiz_base, map.end - map.hiz_base);
     }
 
     sc_time lt_frame_end(const sc_time& at) {
@@ -393,7 +398,8 @@ struct DepthPipeline::Impl {
     }
 
     void finish_frame(const FrameRequest& f, const sc_time& start, const sc_time& end, double wall) {
-        port.debug_read(0, image.data(), map.end);
+        port.debug_read(map.hiz_base, image.get() + map.hiz_base, map.end - map.hiz_base);
+        tile_buf.resize(map.tile_bytes);
         FrameResult& r = cur;
         r.width = geo.width;
         r.height = geo.height;
@@ -402,7 +408,7 @@ struct DepthPipeline::Impl {
         r.end_ns = end.to_seconds() * 1e9;
         r.simulated_ns = cfg.timed() ? (end - start).to_seconds() * 1e9 : 0.0;  // exact for equal durations
         // Read the depth buffer back from memory through the tile table and the codec.
-        const uint8_t* mem = image.data();
+        const uint8_t* mem = image.get();  // HiZ and tile-table regions only
         const int n = geo.samples_per_tile();
         const uint32_t clearw = clear_word(cfg.depth.format);
         r.depth.assign(size_t(geo.width) * geo.height * geo.spp, 0);
@@ -420,9 +426,12 @@ struct DepthPipeline::Impl {
                     if (h.clear) {
                         ++tiles_clear;
                         std::fill(words.begin(), words.end(), clearw);
-                    } else if (!codec.decode(uint32_t(ti), h, mem + map.tile_addr(ti), words.data())) {
-                        ++bad_headers;
-                        std::fill(words.begin(), words.end(), clearw);
+                    } else {
+                        port.debug_read(map.tile_addr(ti), tile_buf.data(), map.tile_bytes);
+                        if (!codec.decode(uint32_t(ti), h, tile_buf.data(), words.data())) {
+                            ++bad_headers;
+                            std::fill(words.begin(), words.end(), clearw);
+                        }
                     }
                     for (int ly = 0; ly < geo.tile_h; ++ly) {
                         int py = ty * geo.tile_h + ly;
