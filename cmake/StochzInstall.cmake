@@ -48,7 +48,27 @@ set_target_properties(stochz PROPERTIES EXPORT_NAME cli)
 add_library(stochz::rtl ALIAS stochz_rtl)
 add_library(stochz::tlm ALIAS stochz_tlm)
 
-install(TARGETS stochz_rtl stochz_tlm stochz EXPORT stochzTargets
+set(STOCHZ_INSTALLED_TARGETS stochz_rtl stochz_tlm stochz)
+# The Verilated ZMASK core (rtl/, docs/VERIFICATION.md) is linked into
+# stochz::tlm; its generated headers and Verilator's runtime include paths
+# stay in the build tree (no public header includes them), so its interface
+# is build-only and an install needs nothing of Verilator.
+if(TARGET stochz_vrtl)
+  foreach(prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_LINK_LIBRARIES INTERFACE_COMPILE_DEFINITIONS
+               INTERFACE_COMPILE_OPTIONS INTERFACE_COMPILE_FEATURES)
+    get_target_property(v stochz_vrtl ${prop})
+    if(v)
+      list(TRANSFORM v PREPEND "$<BUILD_INTERFACE:")
+      list(TRANSFORM v APPEND ">")
+      set_property(TARGET stochz_vrtl PROPERTY ${prop} "${v}")
+    endif()
+  endforeach()
+  set_property(TARGET stochz_vrtl APPEND PROPERTY INTERFACE_LINK_LIBRARIES "$<INSTALL_INTERFACE:PkgConfig::SYSTEMC>")
+  set_target_properties(stochz_vrtl PROPERTIES EXPORT_NAME vrtl)
+  list(APPEND STOCHZ_INSTALLED_TARGETS stochz_vrtl)
+endif()
+
+install(TARGETS ${STOCHZ_INSTALLED_TARGETS} EXPORT stochzTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -82,6 +82,8 @@ public:
     // forget every line, so the next frame's fast clear is not hidden by a
     // cached copy of the old header or coarse entry.
     void invalidate_all() { model_.invalidate_all(); }
+    // Told of every drop() call before it acts (the capture tap of the codec's drops, tlm/capture.h).
+    void set_drop_observer(std::function<void(uint64_t addr)> f) { drop_observer_ = std::move(f); }
     // timing.mode=at: record each access (and flushed line) for the AT cache `id` (tlm/at_job.h).
     void set_at_id(AtCacheId id) { at_id_ = id; }
 
@@ -106,6 +108,7 @@ private:
     bool whole_line_memory_ = false;
     EvictHook evict_hook_;
     EvictListener evict_listener_;
+    std::function<void(uint64_t)> drop_observer_;
     tlm::tlm_generic_payload mem_gp_;
     AtCacheId at_id_ = AtCacheId::None;
     AtRecorder* recorder() const { return at_id_ == AtCacheId::None ? nullptr : AtRecorder::active(); }

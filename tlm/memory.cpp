@@ -107,8 +107,7 @@ void MemoryBus::b_transport(int id, tlm::tlm_generic_payload& gp, sc_time& delay
         // End of an initiator's frame: its posted writes still waiting take
         // their slots; the answer is when its last slot ends.
         place_writes(UINT64_MAX, sc_time_stamp());
-        const sc_time end = size_t(id) < last_end_of_.size() ? last_end_of_[size_t(id)] : SC_ZERO_TIME;
-        delay = max_t(sc_time_stamp() + delay, end) - sc_time_stamp();
+        f->done = size_t(id) < last_end_of_.size() ? last_end_of_[size_t(id)] : SC_ZERO_TIME;
         f->answered = true;
         gp.set_response_status(tlm::TLM_OK_RESPONSE);
         return;

@@ -24,6 +24,7 @@ MemoryPort::MemoryPort(sc_module_name name, const MemoryMap& map, uint64_t base,
     : sc_module(name), lines("lines"), at_lines("at_lines"), out("out"), map_(map), base_(base), mode_(mode),
       transaction_bytes_(transaction_bytes), fifo_ties_(fifo_ties), out_peq_(this, &MemoryPort::out_cb) {
     for (int s = 0; s < kStreams; ++s) tags_[size_t(s)].stream = Stream(s);
+    dbg_gp_.set_extension(&out_of_frame_);  // the fast clear and the read-back
     lines.register_b_transport(this, &MemoryPort::b_transport);
     lines.register_transport_dbg(this, &MemoryPort::transport_dbg);
     at_lines.register_nb_transport_fw(this, &MemoryPort::at_fw);
@@ -34,7 +35,7 @@ MemoryPort::MemoryPort(sc_module_name name, const MemoryMap& map, uint64_t base,
     dont_initialize();
 }
 
-MemoryPort::~MemoryPort() = default;
+MemoryPort::~MemoryPort() { dbg_gp_.clear_extension(&out_of_frame_); }
 
 void MemoryPort::b_transport(int, tlm::tlm_generic_payload& gp, sc_time& delay) {
     const uint64_t a = gp.get_address();
@@ -98,8 +99,8 @@ void MemoryPort::debug_write(uint64_t addr, const uint8_t* data, uint64_t n) {
     }
 }
 
-sc_time MemoryPort::fence(const sc_time& at) {
-    if (mode_ != Mode::Lt) return at;
+bool MemoryPort::fence(const sc_time& at, sc_time& done) {
+    if (mode_ != Mode::Lt) return false;
     static uint8_t none = 0;
     fence_gp_.set_command(tlm::TLM_IGNORE_COMMAND);
     fence_gp_.set_address(base_);
@@ -114,7 +115,8 @@ sc_time MemoryPort::fence(const sc_time& at) {
     sc_time d = at > now ? at - now : SC_ZERO_TIME;
     out->b_transport(fence_gp_, d);
     fence_gp_.clear_extension(&f);
-    return f.answered ? max_t(at, now + d) : at;
+    done = f.done;
+    return f.answered;
 }
 
 // ---- AT: the caches' timed transactions, one BEGIN_REQ out at a time ----

@@ -58,11 +58,12 @@ public:
     ~MemoryPort() override;
 
     uint64_t base() const { return base_; }
-    // Debug transport of [addr, addr + n) in the pipeline's addresses (readback, fast clear).
+    // Debug transport of [addr, addr + n) in the pipeline's addresses (read-back,
+    // fast clear), marked OutOfFrame.
     void debug_read(uint64_t addr, uint8_t* data, uint64_t n);
     void debug_write(uint64_t addr, const uint8_t* data, uint64_t n);
-    // LT frame end: when is everything sent done? (a Fence; `at` if the target does not answer)
-    sc_core::sc_time fence(const sc_core::sc_time& at);
+    // LT frame end: when is everything sent done? A Fence; false if the target does not answer.
+    bool fence(const sc_core::sc_time& at, sc_core::sc_time& done);
     // AT: nothing waiting here and no transaction out.
     bool at_idle() const { return out_count_ == 0 && waiting_ == 0; }
 
@@ -101,6 +102,7 @@ private:
     uint32_t transaction_bytes_;
     bool fifo_ties_;
     std::array<StreamTag, kStreams> tags_;
+    OutOfFrame out_of_frame_;
     tlm::tlm_generic_payload fence_gp_, dbg_gp_;
     // AT
     std::vector<std::unique_ptr<Out>> outs_;

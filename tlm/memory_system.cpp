@@ -1,7 +1,9 @@
 #include "tlm/memory_system.h"
 
 #include "tlm/at_bus.h"
+#include "tlm/capture.h"
 #include "tlm/memory.h"
+#include "tlm/system.h"
 
 namespace stochz {
 
@@ -17,7 +19,10 @@ MemoryMap untagged_map(uint64_t bytes) {
     return m;
 }
 
-std::unique_ptr<Memory> make_memory(const Config& cfg, uint64_t bytes) {
+}  // namespace
+
+std::unique_ptr<Memory> make_memory(const Config& cfg, const MemoryMap& map) {
+    const uint64_t bytes = map.end;
     if (cfg.memory.model == "fixed") return std::make_unique<Memory>("memory", bytes, sc_time(cfg.memory.latency_ns, SC_NS));
     DramTiming t = cfg.memory.model == "ddr4_2400"     ? DramTiming::DDR4_2400()
                    : cfg.memory.model == "lpddr4_3200" ? DramTiming::LPDDR4_3200()
@@ -30,19 +35,21 @@ std::unique_ptr<Memory> make_memory(const Config& cfg, uint64_t bytes) {
     return std::make_unique<Memory>("memory", bytes, d, cfg.lt());
 }
 
-}  // namespace
-
-MemorySystem::MemorySystem(sc_module_name name, const Config& cfg, uint64_t bytes)
-    : sc_module(name), target("target"), at_(cfg.at()), memory_(make_memory(cfg, bytes)), to_store_("to_store") {
+MemorySystem::MemorySystem(sc_module_name name, const Config& cfg, uint64_t bytes, Capture* capture)
+    : sc_module(name), target("target"), at_(cfg.at()), memory_(make_memory(cfg, untagged_map(bytes))),
+      to_store_("to_store") {
     const MemoryMap map = untagged_map(bytes);
     if (!at_) {
         bus_ = std::make_unique<MemoryBus>("bus", map, cfg.memory.transaction_bytes, cfg.memory.bytes_per_cycle,
                                            cfg.memory.clock_mhz, cfg.lt());
         target.bind(bus_->clients);  // hierarchical: each initiator keeps its own index at the bus
-        bus_->to_memory.bind(memory_->target);
+        bind_line(capture, "bus-memory", bus_->to_memory, memory_->target);
         if (cfg.lt() && memory_->dram()) {  // posted writes reach the DRAM model when the bus places them
             memory_->set_deferred_write_timing(true);
-            bus_->set_write_timing([this](uint64_t addr, const sc_time& at) { memory_->write_timing(addr, at); });
+            bus_->set_write_timing([this, capture](uint64_t addr, const sc_time& at) {
+                if (capture) return capture->write_timing(addr, at, [&] { memory_->write_timing(addr, at); });
+                memory_->write_timing(addr, at);
+            });
         }
         if (cfg.timing.debug_stall == "bus") bus_->debug_stall_after(64);
         bus_->check_order(cfg.timing.bus_order_check);

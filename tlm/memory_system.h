@@ -28,14 +28,16 @@ namespace stochz {
 class Memory;
 class MemoryBus;
 class AtMemoryBus;
+class Capture;
 
 class MemorySystem : public sc_core::sc_module {
 public:
     tlm_utils::multi_passthrough_target_socket<MemorySystem> target;
 
     // cfg: memory.* (bus, latency, DRAM model), timing.mode, and the
-    // timing.debug_stall / timing.bus_order_check test hooks.
-    MemorySystem(sc_core::sc_module_name name, const Config& cfg, uint64_t bytes);
+    // timing.debug_stall / timing.bus_order_check test hooks. capture: the
+    // CLI's --capture (tlm/capture.h): the bus-memory link through its tap.
+    MemorySystem(sc_core::sc_module_name name, const Config& cfg, uint64_t bytes, Capture* capture = nullptr);
     ~MemorySystem() override;
 
     // memory.bus_busy_ns, .bus_wait_ns, .latency.*, .series.*, .bus_order.*,

@@ -12,10 +12,12 @@
 #include "tlm/at_cache.h"
 #include "tlm/at_pipeline.h"
 #include "tlm/cache_block.h"
+#include "tlm/capture.h"
 #include "tlm/codec_unit.h"
 #include "tlm/depth_unit.h"
 #include "tlm/fragment_shader.h"
 #include "tlm/frontend.h"
+#include "tlm/hiz_zmask_rtl.h"
 #include "tlm/line_access.h"
 #include "tlm/memory_port.h"
 #include "tlm/rasterizer.h"
@@ -28,13 +30,6 @@ using namespace sc_core;
 using nlohmann::json;
 
 namespace {
-
-// The depth cache of a placement: post-cache allocates whole uncompressed tiles.
-CacheConfig depth_cache_config(const Config& cfg, const TileGeometry& g) {
-    CacheConfig c = cfg.cache.depth;
-    if (cfg.codec.compressing() && cfg.codec.placement == "post") c.line_bytes = uint32_t(g.tile_bytes());
-    return c;
-}
 
 MemoryPort::Mode port_mode(const Config& cfg) {
     return cfg.at() ? MemoryPort::Mode::At : cfg.lt() ? MemoryPort::Mode::Lt : MemoryPort::Mode::Functional;
@@ -136,6 +131,9 @@ struct DepthPipeline::Impl {
     std::unique_ptr<AtHizStage> at_hiz;
     std::unique_ptr<AtDepthStage> at_depth;
     AtJob flush_job;
+    Capture* capture;  // --capture: links are bound through its taps (null: bound directly)
+    std::unique_ptr<ZMaskCore> zmask_rtl;  // hiz.core=rtl: the Verilated ZMASK core (tlm/hiz_zmask_rtl.h)
+    tlm::tlm_generic_payload dbg_gp;  // one payload for every debug read (constructing one allocates)
     // The frame sequence.
     std::deque<FrameRequest> queue;
     std::vector<FrameResult> frames;
@@ -179,37 +177,44 @@ struct DepthPipeline::Impl {
                          << source_triangles << " source triangles), bus moved " << port.transactions()
                          << " transactions";
                        return o.str();
-                   }) {
+                   }),
+          capture(o.capture) {
+        Capture* cap = capture;
         port.out.bind(self.memory);  // hierarchical: the pipeline's memory socket is the port's
-        frontend.triangles_out.bind(raster.triangles_in);
-        raster.tiles_out.bind(hiz.tiles_in);
-        hiz.tiles_out.bind(shader.tiles_in);  // fragment shader between HiZ and the depth unit
-        shader.tiles_out.bind(depth_unit.tiles_in);
+        bind_pipe(cap, "frontend-rasterizer", frontend.triangles_out, raster.triangles_in);
+        bind_pipe(cap, "rasterizer-hiz", raster.tiles_out, hiz.tiles_in);
+        bind_pipe(cap, "hiz-fragment_shader", hiz.tiles_out, shader.tiles_in);  // fragment shader between HiZ and the depth unit
+        bind_pipe(cap, "fragment_shader-depth_unit", shader.tiles_out, depth_unit.tiles_in);
         hiz.set_shader_states(&shaders);
-        depth_unit.feedback_out.bind(hiz.feedback_in);
-        hiz.to_cache.bind(hiz_cache.target);
-        depth_unit.to_depth_cache.bind(depth_cache.target);
-        depth_unit.to_tile_table.bind(tile_table_cache.target);
+        if (cfg.hiz.core == "rtl") zmask_rtl = attach_rtl_zmask_core(hiz, cfg);
+        bind_pipe(cap, "depth_unit-hiz", depth_unit.feedback_out, hiz.feedback_in);
+        bind_line(cap, "hiz-hiz_cache", hiz.to_cache, hiz_cache.target);
+        bind_line(cap, "depth_unit-depth_cache", depth_unit.to_depth_cache, depth_cache.target);
+        bind_line(cap, "depth_unit-tile_table_cache", depth_unit.to_tile_table, tile_table_cache.target);
         if (cfg.hiz.feedback_trigger == "eviction")
             depth_cache.set_evict_listener([this](uint64_t addr, uint32_t bytes, const sc_time& at) {
+                if (capture) return capture->evict(addr, bytes, at, [&] { depth_unit.on_depth_evict(addr, bytes, at); });
                 depth_unit.on_depth_evict(addr, bytes, at);
             });
         // The codec's placement (tlm/codec_unit.h): below the depth cache
         // (none, post) or between the depth unit and the cache (pre, hybrid).
+        // The links to the memory port keep the bus's name (CONTRACT.md): the
+        // port passes them on to the bus unchanged.
         if (codec.pre_cache()) {
-            codec.to_memory.bind(depth_cache.target);
-            depth_cache.to_memory.bind(port.lines);
+            bind_line(cap, "codec-depth_cache", codec.to_memory, depth_cache.target);
+            bind_line(cap, "depth_cache-bus", depth_cache.to_memory, port.lines);
             codec.attach_depth_cache(&depth_cache);
-            depth_unit.attach_codec(&codec);
+            if (cap) cap->observe_drops(depth_cache);
+            depth_unit.attach_codec(cap ? cap->codec_port(&codec) : &codec);
         } else {
-            depth_cache.to_memory.bind(codec.from_cache);
-            codec.to_memory.bind(port.lines);
+            bind_line(cap, "depth_cache-codec", depth_cache.to_memory, codec.from_cache);
+            bind_line(cap, "codec-bus", codec.to_memory, port.lines);
             if (codec.placement_kind() == CodecUnit::Placement::Post) depth_cache.set_whole_line_memory(true);
-            if (codec.post_functions()) depth_unit.attach_post_function_codec(&codec);
+            if (codec.post_functions()) depth_unit.attach_post_function_codec(cap ? cap->codec_port(&codec) : &codec);
         }
-        if (cfg.codec.compressing()) codec.to_tile_table.bind(tile_table_cache.target);
-        hiz_cache.to_memory.bind(port.lines);
-        tile_table_cache.to_memory.bind(port.lines);
+        if (cfg.codec.compressing()) bind_line(cap, "codec-tile_table_cache", codec.to_tile_table, tile_table_cache.target);
+        bind_line(cap, "hiz_cache-bus", hiz_cache.to_memory, port.lines);
+        bind_line(cap, "tile_table_cache-bus", tile_table_cache.to_memory, port.lines);
         hiz.set_cache_residency([this](uint64_t a) { CacheModel::Slot sl; return hiz_cache.model().find(a, sl); });
         // ORACLE's view of the depth buffer and tile table as they are now (debug access).
         hiz.set_oracle(&pattern, &geo,
@@ -233,6 +238,10 @@ struct DepthPipeline::Impl {
             }
         }
         if (cfg.at()) build_at();
+        if (capture) {  // every link is known now: the memory's image after the fast clear opens the files
+            prepare_clear();
+            capture->start(image.get(), map);
+        }
     }
 
     // timing.mode=at: the AT blocks beside the functional ones.
@@ -321,6 +330,7 @@ struct DepthPipeline::Impl {
             depth_cache.invalidate_all();
             hiz_cache.invalidate_all();
             tile_table_cache.invalidate_all();
+            raster.begin_frame();
             hiz.begin_frame();
             codec.begin_frame();
             depth_unit.begin_frame();
@@ -349,23 +359,36 @@ struct DepthPipeline::Impl {
     // and every coarse entry the clear depth. Done by the previous frame's
     // clear command, so not counted as this frame's traffic: debug writes.
     void fast_clear() {
+        prepare_clear();
+        port.debug_write(map.hiz_base, image.get() + map.hiz_base, map.end - map.hiz_base);
+    }
+    void prepare_clear() {
         if (!image) image.reset(new uint8_t[map.end]);
         std::memset(image.get() + map.hiz_base, 0, map.end - map.hiz_base);
         const uint32_t h = TileHeader{}.pack();
         for (uint64_t i = 0; i < map.tile_count; ++i) std::memcpy(image.get() + map.header_addr(i), &h, 4);
         hiz.fast_clear(image.get());
-        port.debug_write(map.hiz_base, image.get() + map.hiz_base, map.end - map.hiz_base);
     }
 
     sc_time lt_frame_end(const sc_time& at) {
         sc_time t = max_t(at, max_t(depth_unit.last_retire(), max_t(hiz.last_retire(), raster.last_retire())));
         t = max_t(t, shader.last_retire());  // fragment shader
-        sc_time end = depth_cache.flush(t);
-        end = max_t(end, hiz_cache.flush(t));
-        end = max_t(end, tile_table_cache.flush(t));
-        end = port.fence(end);  // the posted writes still waiting for their slots (the built-in bus answers)
+        sc_time end = flush(depth_cache, "top-depth_cache", t);
+        end = max_t(end, flush(hiz_cache, "top-hiz_cache", t));
+        end = max_t(end, flush(tile_table_cache, "top-tile_table_cache", t));
+        // The posted writes still waiting for their slots: the built-in bus
+        // answers the Fence with the end of the last (the capture's top-bus).
+        auto fence = [&] {
+            sc_time done;
+            return port.fence(end, done) ? done : SC_ZERO_TIME;
+        };
+        end = max_t(end, capture ? capture->finish(fence) : fence());
         drain_tile_log();
         return end;
+    }
+
+    sc_time flush(CacheBlock& c, const char* link, const sc_time& t) {
+        return capture ? capture->flush(link, c, t) : c.flush(t);
     }
 
     // AT frame end, in the front end's thread: let the pipeline drain, flush
@@ -544,10 +567,9 @@ struct DepthPipeline::Impl {
         std::memcpy(line, reinterpret_cast<const uint8_t*>(w.data()) + (addr - map.tile_addr(tile)), kLineBytes);
     }
 
-    static void debug_read(CacheBlock& cache, uint64_t addr, uint8_t* line) {
-        tlm::tlm_generic_payload gp;
-        prepare_line(gp, tlm::TLM_READ_COMMAND, addr, line);
-        cache.debug_access(gp);
+    void debug_read(CacheBlock& cache, uint64_t addr, uint8_t* line) {
+        prepare_line(dbg_gp, tlm::TLM_READ_COMMAND, addr, line);
+        cache.debug_access(dbg_gp);
     }
 
     // ---- a user's front end on triangles_in ----
@@ -606,6 +628,9 @@ DepthPipeline::DepthPipeline(sc_module_name name, const Config& cfg, const Pipel
 DepthPipeline::~DepthPipeline() = default;
 
 uint64_t DepthPipeline::memory_base() const { return impl_->port.base(); }
+uint64_t DepthPipeline::footprint(const Config& cfg, int width, int height) {
+    return MemoryMap(make_tile_geometry(cfg, width, height), HizUnit::coarse_bytes_per_tile(cfg)).end;
+}
 uint64_t DepthPipeline::memory_bytes() const { return impl_->map.end; }
 const TileGeometry& DepthPipeline::tile_geometry() const { return impl_->geo; }
 

@@ -43,6 +43,8 @@
 
 namespace stochz {
 
+class Capture;
+
 // What a pipeline is built for: its render target and where its buffers sit.
 struct PipelineOptions {
     int width = 0, height = 0;     // render target in pixels (spp, format, tiles: the Config); every frame matches it
@@ -51,6 +53,7 @@ struct PipelineOptions {
     bool keep_triangles = false;   // FrameResult::triangles (what the front end sent)
     bool record_decisions = false; // FrameResult::decisions (every HiZ decision)
     bool progress = false;         // progress of long frames on stderr
+    Capture* capture = nullptr;    // the CLI's --capture (tlm/capture.h; LT, one frame): links through its taps
 };
 
 // One frame of a sequence: what to draw. (The unit a multi-pass frame will
@@ -109,6 +112,8 @@ public:
     uint64_t memory_base() const;
     uint64_t memory_bytes() const;  // the footprint: depth tiles, HiZ coarse entries, tile table
     uint64_t memory_end() const { return memory_base() + memory_bytes(); }  // a multiple of 4096
+    // memory_bytes() of a pipeline built for cfg at width x height (to size a memory first).
+    static uint64_t footprint(const Config& cfg, int width, int height);
     const TileGeometry& tile_geometry() const;
 
     // Queue a frame (before sc_start, or from on_frame). The scene must have

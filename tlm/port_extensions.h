@@ -11,11 +11,14 @@
 //                (transport_dbg) on the same socket, so a target must not
 //                copy data for these payloads (a read may fill the buffer;
 //                it is ignored)
+//   OutOfFrame   on the debug transport of the fast clear before a frame and
+//                of the read-back after it: not the frame's traffic (the
+//                capture's taps pass it unrecorded, tlm/capture.h)
 //   Fence        LT frame end: TLM_IGNORE_COMMAND, asks "when is everything
 //                this initiator sent done?"; a target that understands it
-//                sets `answered` and returns that time as the annotated
-//                delay (the built-in bus places its posted writes); a target
-//                that does not is ignored
+//                sets `answered` and `done` (the built-in bus places its
+//                posted writes and answers the end of this initiator's last
+//                slot); a target that does not is ignored
 #pragma once
 #include <cstdint>
 
@@ -37,10 +40,16 @@ struct TimingOnly : tlm::tlm_extension<TimingOnly> {
     void copy_from(const tlm::tlm_extension_base&) override {}
 };
 
+struct OutOfFrame : tlm::tlm_extension<OutOfFrame> {
+    tlm::tlm_extension_base* clone() const override { return new OutOfFrame(*this); }
+    void copy_from(const tlm::tlm_extension_base&) override {}
+};
+
 struct Fence : tlm::tlm_extension<Fence> {
     bool answered = false;
+    sc_core::sc_time done;  // when the last transaction of this initiator completes
     tlm::tlm_extension_base* clone() const override { return new Fence(*this); }
-    void copy_from(const tlm::tlm_extension_base& e) override { answered = static_cast<const Fence&>(e).answered; }
+    void copy_from(const tlm::tlm_extension_base& e) override { *this = static_cast<const Fence&>(e); }
 };
 
 // The stream of a transaction: its StreamTag, else the address in `map`.

@@ -15,6 +15,7 @@
 #include <tlm_utils/simple_initiator_socket.h>
 #include <tlm_utils/simple_target_socket.h>
 
+#include "rtl_models/sample_table.h"
 #include "tlm/config.h"
 #include "tlm/payloads.h"
 #include "tlm/pipe_socket.h"
@@ -34,6 +35,8 @@ public:
     sc_time last_retire() const { return pipe_.last_retire(); }
     // The depth-function constants of the next frame of a sequence (camera, lens).
     void set_globals(const DepthGlobals& g) { globals_ = g; }
+    // The next frame of a sequence starts: raster.tiles_hash is the frame's own.
+    void begin_frame() { tiles_hash_ = kTilesHashSeed; }
 
     // timing.mode=at: the input FIFO is a four-phase target (BEGIN_REQ
     // carries a TriangleTxn, END_REQ when the FIFO takes a copy) drained by
@@ -74,6 +77,7 @@ private:
     sc_time out_free_;
     TriangleSetup setup_;
     TileCoverage cov_;
+    std::unique_ptr<SampleTables> tables_;  // raster.traversal=hull: per-tile (t, u, v) tables of the frame
     uint64_t in_ = 0, culled_ = 0, degenerate_ = 0, outside_ = 0, no_samples_ = 0;
     int trace_ = -1;
     int act_fifo_ = -1, act_busy_ = -1;  // Activity signals (series.queue.rasterizer_fifo, VCD)
@@ -81,6 +85,9 @@ private:
     uint32_t fifo_depth_;
     sc_core::sc_event never_;            // what a stalled FIFO waits for
     uint64_t coverage_tests_ = 0, tiles_visited_ = 0, tiles_out_ = 0, samples_covered_ = 0;
+    uint64_t bound_checks_ = 0, coverage_fallbacks_ = 0;
+    static constexpr uint64_t kTilesHashSeed = 0xcbf29ce484222325ull;  // FNV-1a offset basis
+    uint64_t tiles_hash_ = kTilesHashSeed;  // every emitted tile: index, counts, bounds, mask
 };
 
 }  // namespace stochz

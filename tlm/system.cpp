@@ -9,6 +9,7 @@
 
 #include "rtl_models/frontend_core.h"
 #include "tlm/activity.h"
+#include "tlm/capture.h"
 #include "tlm/memory_system.h"
 #include "tlm/pipeline.h"
 #include "tlm/trace.h"
@@ -59,6 +60,16 @@ nlohmann::json nest_dotted(const nlohmann::json& flat) {
     return out;
 }
 
+// Coarse-buffer bytes a depth tile (the HiZ unit owns the layout of each algorithm).
+uint64_t hiz_bytes_per_tile(const Config& cfg, const TileGeometry&) { return HizUnit::coarse_bytes_per_tile(cfg); }
+
+// The depth cache of a placement: post-cache allocates whole uncompressed tiles.
+CacheConfig depth_cache_config(const Config& cfg, const TileGeometry& g) {
+    CacheConfig c = cfg.cache.depth;
+    if (cfg.codec.compressing() && cfg.codec.placement == "post") c.line_bytes = uint32_t(g.tile_bytes());
+    return c;
+}
+
 FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::json& resolved, const RunOptions& opt) {
     auto wall0 = std::chrono::steady_clock::now();
     std::unique_ptr<TraceRecorder> trace;
@@ -70,16 +81,25 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     StallNote::set(nullptr);
     StallNote::progress().store(0);
 
+    std::unique_ptr<Capture> capture;
+    if (!opt.capture_dir.empty())
+        capture = std::make_unique<Capture>(opt.capture_dir, opt.capture_links, cfg, resolved, scene,
+                                            make_tile_geometry(cfg, scene.width, scene.height),
+                                            frame_depth_globals(scene, cfg));
+
     // The platform: one pipeline ("stochz": its blocks are stochz.rasterizer,
-    // stochz.hiz, ...) on the built-in bus and memory.
+    // stochz.hiz, ...) on the built-in bus and memory. The memory system
+    // first, so a capture has seen every link when the pipeline starts it.
     PipelineOptions po;
     po.width = scene.width;
     po.height = scene.height;
     po.keep_triangles = opt.keep_triangles;
     po.record_decisions = opt.record_decisions;
     po.progress = opt.progress;
+    po.capture = capture.get();
+    auto mem = std::make_unique<MemorySystem>("memory_system", cfg,
+                                              DepthPipeline::footprint(cfg, scene.width, scene.height), capture.get());
     auto pipe = std::make_unique<DepthPipeline>("stochz", cfg, po);
-    auto mem = std::make_unique<MemorySystem>("memory_system", cfg, pipe->memory_end());
     pipe->memory.bind(mem->target);
     pipe->render(scene);
     {
@@ -98,6 +118,7 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
         (void)mem.release();
         throw StallError(m);
     }
+    if (capture) capture->close();
     FrameResult r = std::move(pipe->frames().front());
     if (trace) r.trace_json = trace->json();
     if (activity && opt.vcd_max_events) r.vcd = activity->vcd();
@@ -105,6 +126,11 @@ FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::jso
     nlohmann::json flat;
     mem->report(flat);  // the bus and memory (the bus's totals equal the pipeline's own traffic here)
     for (auto it = r.stats_flat.begin(); it != r.stats_flat.end(); ++it) flat[it.key()] = it.value();
+    if (capture) {
+        flat["capture.links"] = capture->recorded_links();
+        flat["capture.records"] = capture->records();
+        flat["capture.bytes"] = capture->bytes();
+    }
     if (activity) activity->report(flat);
     flat["frame.wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     struct rusage ru;

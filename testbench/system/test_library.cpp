@@ -228,7 +228,7 @@ TEST_P(LibraryMode, FrameSequenceGivesTheHashesOfSeparateRuns) {
     const std::string dir = temp_dir("anim");
     const std::string base = write_animated_scene(dir);
     const double times[] = {0.0, 0.3, 0.6, 0.9};
-    std::vector<std::string> cli_hash;
+    std::vector<std::string> cli_hash, cli_tiles;
     for (double t : times) {  // each frame alone, through the CLI
         const std::string f = dir + "/frame_" + std::to_string(int(t * 10)) + ".json";
         nlohmann::json j = nlohmann::json::parse(slurp(base));
@@ -237,6 +237,7 @@ TEST_P(LibraryMode, FrameSequenceGivesTheHashesOfSeparateRuns) {
         const CliRun r = cli(f, sets);
         ASSERT_EQ(r.rc, 0);
         cli_hash.push_back(hash(r));
+        cli_tiles.push_back(r.stats["raster"]["tiles_hash"].get<std::string>());  // what left the rasterizer
     }
     EXPECT_GE(std::set<std::string>(cli_hash.begin(), cli_hash.end()).size(), 3u) << "the animation moves";
     const ResolvedConfig rc = resolve_config("", "", sets);
@@ -254,6 +255,7 @@ TEST_P(LibraryMode, FrameSequenceGivesTheHashesOfSeparateRuns) {
     for (size_t k = 0; k < 4; ++k) {
         const FrameResult& f = gpu.frames()[k];
         EXPECT_EQ(f.hash, cli_hash[k]) << "frame " << k;
+        EXPECT_EQ(f.stats_flat["raster.tiles_hash"].get<std::string>(), cli_tiles[k]) << "frame " << k;
         EXPECT_GT(f.simulated_ns, 0.0);
         if (k) EXPECT_EQ(f.start_ns, gpu.frames()[k - 1].end_ns) << "back to back";
         EXPECT_EQ(f.stats_flat["frame.index"].get<size_t>(), k);
