@@ -52,8 +52,11 @@ for mode in lt at; do
 done
 "$work/build-own_memory/own_memory"
 "$work/build-own_memory/own_memory" --set timing.mode=at
-"$work/build-shared_memory/shared_memory" "$gltf"
-"$work/build-shared_memory/shared_memory" "$gltf" --set timing.mode=at
+# Two frames of similar cost (the default scene from two sides), so each
+# one's traffic overlaps the other's whole frame; and on a DRAM preset.
+"$work/build-shared_memory/shared_memory"
+"$work/build-shared_memory/shared_memory" --set timing.mode=at
+"$work/build-shared_memory/shared_memory" --set memory.model=ddr4_2400
 
 # pkg-config: the same example 1 built by hand.
 PKG_CONFIG_PATH="$prefix/lib/pkgconfig" g++ -O1 "$work/examples/minimal_gltf/main.cpp" -o "$work/minimal_pc" \
