@@ -50,6 +50,9 @@ target_include_directories(stochz_tlm PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DI
 target_compile_definitions(stochz_tlm PUBLIC SC_INCLUDE_DYNAMIC_PROCESSES
                            STOCHZ_VERSION="${PROJECT_VERSION}")
 target_link_libraries(stochz_tlm PUBLIC stochz_rtl stochz_vrtl PkgConfig::SYSTEMC)
+# `stochz sweep` runs python/stochz_sweep in the source tree's .venv (docs/SWEEPS.md).
+set_source_files_properties(${CMAKE_SOURCE_DIR}/tlm/sweep_launcher.cpp PROPERTIES
+                            COMPILE_DEFINITIONS STOCHZ_SWEEP_ROOT="${CMAKE_SOURCE_DIR}")
 
 add_executable(stochz tlm/main.cpp)
 target_link_libraries(stochz PRIVATE stochz_tlm)
@@ -60,4 +63,5 @@ include(cmake/StochzInstall.cmake)
 if(STOCHZ_BUILD_TESTS)
   enable_testing()
   add_subdirectory(testbench)
+  add_subdirectory(python)
 endif()

@@ -18,7 +18,9 @@ export SC_COPYRIGHT_MESSAGE=DISABLE
 
 cmake --install "$build" --prefix "$prefix" >"$work/install.log"
 cp -r "$src/examples" "$work/examples"
-# Nothing installed may point back into the source or build tree.
+# No installed text file (headers, CMake package, stochz.pc) may point back into
+# the source or build tree. (The CLI binary holds the source path `stochz sweep`
+# runs its Python from, STOCHZ_SWEEP_ROOT: not used by the library.)
 if grep -rIl -e "$src" -e "$build" "$prefix" >"$work/leaks" 2>/dev/null; then
   echo "installed files name the source or build tree:"; cat "$work/leaks"; exit 1
 fi
