@@ -28,7 +28,7 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 # rtl_models/: untimed, bit-accurate cores. Plain C++; never includes SystemC.
 file(GLOB STOCHZ_RTL_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/rtl_models/*.cpp)
 add_library(stochz_rtl STATIC ${STOCHZ_RTL_SOURCES})
-target_include_directories(stochz_rtl PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(stochz_rtl PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}>)
 target_link_libraries(stochz_rtl PUBLIC nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF PkgConfig::STB)
 
 # rtl/: SystemVerilog blocks, Verilated with --sc into sc_modules
@@ -46,7 +46,7 @@ target_compile_options(stochz_vrtl PRIVATE -w)  # generated code: not ours to wa
 file(GLOB STOCHZ_TLM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tlm/*.cpp)
 list(REMOVE_ITEM STOCHZ_TLM_SOURCES ${CMAKE_SOURCE_DIR}/tlm/main.cpp)
 add_library(stochz_tlm STATIC ${STOCHZ_TLM_SOURCES})
-target_include_directories(stochz_tlm PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(stochz_tlm PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}>)
 target_compile_definitions(stochz_tlm PUBLIC SC_INCLUDE_DYNAMIC_PROCESSES
                            STOCHZ_VERSION="${PROJECT_VERSION}")
 target_link_libraries(stochz_tlm PUBLIC stochz_rtl stochz_vrtl PkgConfig::SYSTEMC)
@@ -66,6 +66,9 @@ target_sources(stochz_tlm PRIVATE ${CMAKE_BINARY_DIR}/viewer_assets.cpp)
 
 add_executable(stochz tlm/main.cpp)
 target_link_libraries(stochz PRIVATE stochz_tlm)
+
+# Public headers, cmake --install, find_package(stochz), stochz.pc (docs/LIBRARY.md).
+include(cmake/StochzInstall.cmake)
 
 if(STOCHZ_BUILD_TESTS)
   enable_testing()

@@ -27,6 +27,10 @@ gtest_discover_tests(stochz_sc_tests DISCOVERY_TIMEOUT 120
 add_test(NAME Viewer.Browser
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/viewer/test/test_viewer_browser.py --stochz $<TARGET_FILE:stochz>)
 set_tests_properties(Viewer.Browser PROPERTIES TIMEOUT 300)
+# The installed library as a user gets it (docs/LIBRARY.md): cmake --install
+# into a fresh prefix, then examples/ configured, built and run out of tree.
+add_test(NAME Library.InstalledExamples COMMAND ${CMAKE_SOURCE_DIR}/scripts/test-examples.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(Library.InstalledExamples PROPERTIES TIMEOUT 900)
 
 find_package(benchmark QUIET)
 if(benchmark_FOUND)

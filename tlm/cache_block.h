@@ -79,6 +79,10 @@ public:
         return memory_access(tlm::TLM_WRITE_COMMAND, addr, data, at);
     }
     uint64_t dropped() const { return dropped_; }
+    // Between frames of a sequence (after flush(): every line is clean):
+    // forget every line, so the next frame's fast clear is not hidden by a
+    // cached copy of the old header or coarse entry.
+    void invalidate_all() { model_.invalidate_all(); }
     // Told of every drop() call before it acts (the capture tap of the codec's drops, tlm/capture.h).
     void set_drop_observer(std::function<void(uint64_t addr)> f) { drop_observer_ = std::move(f); }
     // timing.mode=at: record each access (and flushed line) for the AT cache `id` (tlm/at_job.h).

@@ -8,6 +8,7 @@
 #include "rtl_models/hash.h"
 #include "tlm/cache_block.h"
 #include "tlm/memory.h"
+#include "tlm/port_extensions.h"
 
 namespace stochz {
 
@@ -244,6 +245,9 @@ void Capture::LineTap::b_transport(tlm::tlm_generic_payload& gp, sc_time& d) {
 }
 
 unsigned int Capture::LineTap::transport_dbg(tlm::tlm_generic_payload& gp) {
+    // The pipeline's fast clear before the frame and read-back after it are
+    // no traffic of the frame (the clear's result is the start() image).
+    if (gp.get_extension<OutOfFrame>()) return out->transport_dbg(gp);
     cap::LineReq q = cap::line_req_of(gp);
     link->begin(Op::Debug, SC_ZERO_TIME, cap::encode([&](auto& v) { cap::req_fields(v, q); }));
     const unsigned n = out->transport_dbg(gp);
@@ -277,13 +281,13 @@ sc_time Capture::flush(const std::string& name, CacheBlock& cache, const sc_time
     return end;
 }
 
-sc_time Capture::finish(MemoryBus& bus) {
+sc_time Capture::finish(const std::function<sc_time()>& bus_finish) {
     auto it = links_.find("top-bus");
-    if (it == links_.end()) return bus.finish();
+    if (it == links_.end()) return bus_finish();
     Link* l = it->second.get();
     cap::CallArgs a;
     l->begin(Op::Finish, SC_ZERO_TIME, call_req(Op::Finish, a, spt_));
-    const sc_time end = bus.finish();
+    const sc_time end = bus_finish();
     cap::CallResult r;
     r.time = cap::tv(end);
     l->end(SC_ZERO_TIME, call_resp(Op::Finish, r, a, spt_));

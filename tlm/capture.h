@@ -61,7 +61,8 @@ public:
 
     // Method-call links, recorded around the call (the top calls these).
     sc_core::sc_time flush(const std::string& link, CacheBlock& cache, const sc_core::sc_time& at);
-    sc_core::sc_time finish(MemoryBus& bus);
+    // top-bus: the bus's finish (the pipeline asks it through its memory port's Fence).
+    sc_core::sc_time finish(const std::function<sc_core::sc_time()>& bus_finish);
     void write_timing(uint64_t addr, const sc_core::sc_time& at, const std::function<void()>& call);
     void evict(uint64_t addr, uint32_t bytes, const sc_core::sc_time& at, const std::function<void()>& call);
     void observe_drops(CacheBlock& depth_cache);  // codec-depth_cache drops

@@ -33,6 +33,10 @@ public:
                const TileGeometry& geo, const DepthGlobals& globals = DepthGlobals{});
     void report(nlohmann::json& stats) const;
     sc_time last_retire() const { return pipe_.last_retire(); }
+    // The depth-function constants of the next frame of a sequence (camera, lens).
+    void set_globals(const DepthGlobals& g) { globals_ = g; }
+    // The next frame of a sequence starts: raster.tiles_hash is the frame's own.
+    void begin_frame() { tiles_hash_ = kTilesHashSeed; }
 
     // timing.mode=at: the input FIFO is a four-phase target (BEGIN_REQ
     // carries a TriangleTxn, END_REQ when the FIFO takes a copy) drained by
@@ -83,7 +87,8 @@ private:
     sc_core::sc_event never_;            // what a stalled FIFO waits for
     uint64_t coverage_tests_ = 0, tiles_visited_ = 0, tiles_out_ = 0, samples_covered_ = 0;
     uint64_t bound_checks_ = 0, coverage_fallbacks_ = 0;
-    uint64_t tiles_hash_ = 0xcbf29ce484222325ull;  // every emitted tile: index, counts, bounds, mask
+    static constexpr uint64_t kTilesHashSeed = 0xcbf29ce484222325ull;  // FNV-1a offset basis
+    uint64_t tiles_hash_ = kTilesHashSeed;  // every emitted tile: index, counts, bounds, mask
 };
 
 }  // namespace stochz

@@ -1,6 +1,8 @@
-// The system top: instantiates and binds every block (the module graph of
-// docs/ARCHITECTURE.md), runs one frame and reads the final depth buffer back
-// from the memory model through the tile table and the codec.
+// One frame the way the CLI runs it: a DepthPipeline (tlm/pipeline.h: every
+// block of the module graph in docs/ARCHITECTURE.md, bound in one place)
+// bound to the built-in MemorySystem (tlm/memory_system.h), through the same
+// public API a user's sc_main uses (docs/LIBRARY.md). The final depth buffer
+// is read back from the memory model through the tile table and the codec.
 //
 //   GeometryFrontEnd -> Rasterizer -> HizUnit -> DepthUnit
 //                                       |   ^         |   |
@@ -25,6 +27,7 @@
 #include "tlm/config.h"
 #include "tlm/hiz_unit.h"
 #include "tlm/memory_map.h"
+#include "tlm/pipeline.h"
 
 namespace stochz {
 
@@ -42,27 +45,7 @@ struct RunOptions {
     std::string record_path;      // not empty: the event log is written there (--record; tlm/record.h)
 };
 
-class FrameRecorder;
-
-struct FrameResult {
-    int width = 0, height = 0, spp = 0;
-    std::vector<uint32_t> depth;   // depth.bin order: row-major pixels, then sample index
-    std::vector<ClipTriangle> triangles;
-    std::vector<CoarseDecisionRecord> decisions;
-    std::vector<uint32_t> hiz_culls_per_tile;   // per screen tile, summed over sample groups
-    std::vector<CoarseEntry> coarse;            // final coarse buffer, by tile index
-    TileGeometry tile_geometry;
-    // Per tile at the end of the frame (tile index order): codec mode (0xff =
-    // clear) and bytes stored in memory; mode_names[m] for modes 0-15.
-    std::vector<uint8_t> tile_modes;
-    std::vector<uint32_t> tile_stored_bytes;
-    std::vector<std::string> mode_names;
-    nlohmann::json stats;                       // nested, every stats.json key
-    std::string hash;
-    std::string trace_json;                     // with RunOptions::trace_max_events
-    std::string vcd;                            // with RunOptions::vcd_max_events
-    std::shared_ptr<FrameRecorder> record;      // with RunOptions::record_path: the finished log
-};
+// FrameResult: tlm/pipeline.h.
 
 // The tile layout of a frame: size, tiles, sample groups (with the pattern's strata).
 TileGeometry make_tile_geometry(const Config& cfg, int width, int height);
@@ -70,7 +53,7 @@ TileGeometry make_tile_geometry(const Config& cfg, int width, int height);
 // The depth-function constants of a frame (camera, lens, format, descriptor origin).
 DepthGlobals frame_depth_globals(const Scene& scene, const Config& cfg);
 
-// The blocks as the system top builds them (also the replay harness, tlm/replay.h):
+// The blocks as the pipeline and the memory system build them (also the replay harness, tlm/replay.h):
 // the memory model of memory.model, the depth cache of the codec placement
 // (post-cache: a line is a whole tile), the coarse-buffer bytes of a tile.
 std::unique_ptr<Memory> make_memory(const Config& cfg, const MemoryMap& map);
@@ -80,6 +63,8 @@ uint64_t hiz_bytes_per_tile(const Config& cfg, const TileGeometry& g);
 // Applies scene.width/height overrides from the config.
 Scene resolve_scene_size(Scene s, const Config& cfg);
 
+// stats: the pipeline's frame stats, the memory system's and the run's
+// (series.queue.*, frame.peak_rss_kb), with `resolved_config` as "config".
 FrameResult run_frame(const Scene& scene, const Config& cfg, const nlohmann::json& resolved_config,
                       const RunOptions& opt);
 
