@@ -12,10 +12,8 @@ namespace stochz {
 
 uint32_t StoredFunction::word_at(const SampleSite& s, const TileContext& ctx) const {
     if (kind == DepthFunctionKind::StaticPlane) return encode_depth(ctx.format, plane.eval(s.x, s.y));
-    // Same evaluation as TriangleSetup::eval_depth: the raw motion+defocus form
-    // is never re-based; the others evaluate around their origin.
-    const float x = s.x - origin_x, y = s.y - origin_y;
-    return encode_depth(ctx.format, fn.eval(x, y, s.t, s.u, s.v, *ctx.globals));
+    // Same evaluation as TriangleSetup::eval_depth (the expansion point is in fn).
+    return encode_depth(ctx.format, fn.eval(s.x, s.y, s.t, s.u, s.v, *ctx.globals));
 }
 
 void raw_store(const uint32_t* words, uint32_t n, uint8_t* out) {

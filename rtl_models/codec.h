@@ -45,16 +45,16 @@ struct TileContext {
     uint32_t raw_lines() const { return (n * 4 + kLineBytes - 1) / kLineBytes; }
 };
 
-// One depth function as the rasterizer emitted it: a static plane
-// (kind == StaticPlane, `plane` used) or a Paper III descriptor (`fn.k` used;
-// fn.kd is not stored and need not be filled). Evaluated at
-// (x - origin_x, y - origin_y): origin is 0 unless descriptors are re-based on
-// the 8x8 grid (raster.descriptor_origin=grid8).
+// One depth function as the rasterizer evaluated it: a static plane
+// (kind == StaticPlane, `plane` used) or a Paper III descriptor (`fn.k`,
+// `fn.at` and `fn.motion_vectors` used; fn.kd is not stored and need not be
+// filled). fn.at is the descriptor's expansion point: all 0 in Paper III's
+// screen form, the 8x8 block's corner with raster.descriptor_origin=grid8,
+// and a point in (x, y, t, u, v) per block with =local.
 struct StoredFunction {
     DepthFunctionKind kind = DepthFunctionKind::StaticPlane;
     DepthPlane plane;
     DepthFunction fn;
-    float origin_x = 0, origin_y = 0;
     // The stored word this function gives at `site` (exactly as the rasterizer).
     uint32_t word_at(const SampleSite& site, const TileContext& ctx) const;
 };

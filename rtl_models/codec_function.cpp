@@ -39,6 +39,28 @@ bool origin_field(float o, uint32_t& v) {
     return true;
 }
 
+// Local expansion points: t0 a multiple of 1/32 in [0, 31/32]; u0, v0 of 1/8 in [-1, 1].
+bool t0_field(float t, uint32_t& v) {
+    const double d = double(t) * 32.0;
+    if (!(d >= 0.0 && d <= double((1u << kExpansionTBits) - 1)) || d != std::floor(d)) return false;
+    v = uint32_t(d);
+    return true;
+}
+bool lens0_field(float u, uint32_t& v) {
+    const double d = double(u) * 8.0 + 8.0;
+    if (!(d >= 0.0 && d <= 16.0) || d != std::floor(d)) return false;
+    v = uint32_t(d);
+    return true;
+}
+bool kind_moves(DepthFunctionKind k) {
+    return k == DepthFunctionKind::Translation || k == DepthFunctionKind::VertexMotion ||
+           k == DepthFunctionKind::MotionDefocus;
+}
+bool kind_lens(DepthFunctionKind k) {
+    return k == DepthFunctionKind::Defocus8 || k == DepthFunctionKind::Defocus6 || k == DepthFunctionKind::MotionDefocus;
+}
+bool local_frame(const TileContext& ctx) { return ctx.globals && ctx.globals->origin == DescriptorOrigin::Local; }
+
 bool valid_kind(uint32_t k) { return k < uint32_t(kDepthFunctionKinds); }
 
 // Coefficient words of a non-static kind (static planes store A, B, C + xr, yr).
@@ -223,8 +245,11 @@ bool PlaneCodec::decompress(const TileContext& ctx, const uint8_t* in, uint32_t 
 // Generalized plane encoding
 // ---------------------------------------------------------------------------
 
-uint32_t gpe_function_bits(DepthFunctionKind k, bool origin) {
+uint32_t gpe_function_bits(DepthFunctionKind k, bool origin, bool local) {
     if (k == DepthFunctionKind::StaticPlane) return kKindBits + kPlaneBits;
+    if (local)
+        return kKindBits + 2 * kOriginBits + (kind_moves(k) ? kExpansionTBits : 0) +
+               (kind_lens(k) ? 2 * kExpansionLensBits : 0) + kind_coefficients(k) * kCoefBits;
     return kKindBits + 1 + (origin ? 2 * kOriginBits : 0) + kind_coefficients(k) * kCoefBits;
 }
 
@@ -232,11 +257,11 @@ bool gpe_valid_lines(uint32_t lines, uint32_t raw_lines) {
     return (lines == 1 || lines == 2 || lines == 3 || lines == 4 || lines == 8) && lines < raw_lines;
 }
 
-uint32_t gpe_capacity(uint32_t n, uint32_t lines, DepthFunctionKind k, bool clear, bool origin) {
+uint32_t gpe_capacity(uint32_t n, uint32_t lines, DepthFunctionKind k, bool clear, bool origin, bool local) {
     const uint64_t budget = uint64_t(lines) * kLineBits;
     uint32_t best = 0;
     for (uint32_t f = 1; f <= kMaxTileFunctions; ++f)
-        if (kGpeHeaderBits + uint64_t(f) * gpe_function_bits(k, origin) +
+        if (kGpeHeaderBits + uint64_t(f) * gpe_function_bits(k, origin, local) +
                 uint64_t(n) * index_bits(f + (clear ? 1 : 0)) <=
             budget)
             best = f;
@@ -249,9 +274,10 @@ const char* GpeCodec::mode_name(uint8_t mode) const {
     return mode < 16 ? names[mode] : "invalid";
 }
 
-// Layout: F (5 bits), c (1 bit), F functions (kind, [origin flag, origin],
-// coefficients), then n codes of index_bits(F + c) bits; with c = 1 the
-// all-ones code is "cleared".
+// Layout: F (5 bits), c (1 bit), F functions (kind, then non-static:
+// [origin flag, origin] or, in a frame of local descriptors, the expansion
+// point (origin, [t0], [u0, v0]); then the coefficients), then n codes of
+// index_bits(F + c) bits; with c = 1 the all-ones code is "cleared".
 CompressResult GpeCodec::compress(const TileContext& ctx, TileSamples& in, uint8_t* out) {
     if (!context_ok(ctx) || !in.fns) return fail_raw(ctx, in, out);
     TileFunctions& tf = *in.fns;
@@ -260,7 +286,8 @@ CompressResult GpeCodec::compress(const TileContext& ctx, TileSamples& in, uint8
     const uint32_t f = uint32_t(tf.fns.size());
     const uint32_t c = any_clear ? 1 : 0;
     if (f > kMaxTileFunctions || f + c > kMaxTileFunctions + 1 || f + c == 0) return fail_raw(ctx, in, out);
-    struct Fields { uint32_t a, b; bool origin; } fld[kMaxTileFunctions];
+    const bool local = local_frame(ctx);
+    struct Fields { uint32_t a, b, t, u, v; bool origin; } fld[kMaxTileFunctions];
     uint64_t bits = kGpeHeaderBits;
     for (uint32_t j = 0; j < f; ++j) {
         const StoredFunction& s = tf.fns[j];
@@ -271,12 +298,26 @@ CompressResult GpeCodec::compress(const TileContext& ctx, TileSamples& in, uint8
             fld[j].origin = false;
         } else {
             if (s.fn.kind != s.kind) return fail_raw(ctx, in, out);  // word_at evaluates fn.kind
-            fld[j].origin = s.origin_x != 0.0f || s.origin_y != 0.0f;
-            fld[j].a = fld[j].b = 0;
-            if (fld[j].origin && (!origin_field(s.origin_x, fld[j].a) || !origin_field(s.origin_y, fld[j].b)))
-                return fail_raw(ctx, in, out);
+            const DepthExpansion& e = s.fn.at;
+            fld[j].a = fld[j].b = fld[j].t = fld[j].u = fld[j].v = 0;
+            // Only what the layout can say: the local form's fields (and motion
+            // vectors exactly for motion+defocus), or an origin alone.
+            if (local) {
+                if (s.fn.motion_vectors != (s.kind == DepthFunctionKind::MotionDefocus) ||
+                    !origin_field(e.x, fld[j].a) || !origin_field(e.y, fld[j].b) ||
+                    (kind_moves(s.kind) ? !t0_field(e.t, fld[j].t) : e.t != 0.0f) ||
+                    (kind_lens(s.kind) ? !lens0_field(e.u, fld[j].u) || !lens0_field(e.v, fld[j].v)
+                                       : e.u != 0.0f || e.v != 0.0f))
+                    return fail_raw(ctx, in, out);
+                fld[j].origin = true;
+            } else {
+                if (s.fn.motion_vectors || e.t != 0.0f || e.u != 0.0f || e.v != 0.0f) return fail_raw(ctx, in, out);
+                fld[j].origin = e.x != 0.0f || e.y != 0.0f;
+                if (fld[j].origin && (!origin_field(e.x, fld[j].a) || !origin_field(e.y, fld[j].b)))
+                    return fail_raw(ctx, in, out);
+            }
         }
-        bits += gpe_function_bits(s.kind, fld[j].origin);
+        bits += gpe_function_bits(s.kind, fld[j].origin, local);
     }
     const uint32_t ib = index_bits(f + c);
     bits += uint64_t(ctx.n) * ib;
@@ -292,10 +333,20 @@ CompressResult GpeCodec::compress(const TileContext& ctx, TileSamples& in, uint8
                 put_plane(w, s.plane, fld[j].a, fld[j].b);
                 continue;
             }
-            w.put(fld[j].origin ? 1 : 0, 1);
-            if (fld[j].origin) {
+            if (local) {
                 w.put(fld[j].a, kOriginBits);
                 w.put(fld[j].b, kOriginBits);
+                if (kind_moves(s.kind)) w.put(fld[j].t, kExpansionTBits);
+                if (kind_lens(s.kind)) {
+                    w.put(fld[j].u, kExpansionLensBits);
+                    w.put(fld[j].v, kExpansionLensBits);
+                }
+            } else {
+                w.put(fld[j].origin ? 1 : 0, 1);
+                if (fld[j].origin) {
+                    w.put(fld[j].a, kOriginBits);
+                    w.put(fld[j].b, kOriginBits);
+                }
             }
             for (uint32_t q = 0; q < kind_coefficients(s.kind); ++q) w.put(float_bits(s.fn.k[q]), kCoefBits);
         }
@@ -326,9 +377,21 @@ bool GpeCodec::decompress(const TileContext& ctx, const uint8_t* in, uint32_t li
         if (!ctx.globals) return false;  // descriptors need the frame's globals
         s = StoredFunction{};
         s.kind = s.fn.kind = DepthFunctionKind(kind);
-        if (r.get(1)) {
-            s.origin_x = float(r.get(kOriginBits) * 8);
-            s.origin_y = float(r.get(kOriginBits) * 8);
+        DepthExpansion& e = s.fn.at;
+        if (local_frame(ctx)) {
+            e.x = float(r.get(kOriginBits) * 8);
+            e.y = float(r.get(kOriginBits) * 8);
+            if (kind_moves(s.kind)) e.t = float(r.get(kExpansionTBits)) * (1.0f / 32.0f);
+            if (kind_lens(s.kind)) {
+                const uint32_t u = r.get(kExpansionLensBits), v = r.get(kExpansionLensBits);
+                if (u > 16 || v > 16) return false;  // outside [-1, 1]
+                e.u = float(int(u) - 8) * 0.125f;
+                e.v = float(int(v) - 8) * 0.125f;
+            }
+            s.fn.motion_vectors = s.kind == DepthFunctionKind::MotionDefocus;
+        } else if (r.get(1)) {
+            e.x = float(r.get(kOriginBits) * 8);
+            e.y = float(r.get(kOriginBits) * 8);
         }
         for (uint32_t q = 0; q < kind_coefficients(s.kind); ++q) s.fn.k[q] = bits_float(r.get(kCoefBits));
         if (r.overrun()) return false;

@@ -29,6 +29,8 @@ namespace stochz {
 constexpr uint32_t kCoefBits = 32;      // fp32 coefficient, raw IEEE bits
 constexpr uint32_t kRefPointBits = 23;  // static plane xr * 256 (or yr): [0, 16384] on the 1/256 grid
 constexpr uint32_t kOriginBits = 11;    // descriptor origin / 8: re-based on the 8x8 pixel grid, < 16384
+constexpr uint32_t kExpansionTBits = 5; // local descriptors: t0 * 32, 0..31
+constexpr uint32_t kExpansionLensBits = 5;  // local descriptors: u0 * 8 + 8 (and v0), 0..16
 constexpr uint32_t kKindBits = 3;       // DepthFunctionKind (0..5; 6, 7 malformed)
 constexpr uint32_t kGpeCountBits = 5;   // functions in a GPE tile, 0..31
 constexpr uint32_t kGpeHeaderBits = kGpeCountBits + 1;  // + the clear flag c (Paper III Table 3)
@@ -50,14 +52,17 @@ uint32_t pe_max_lines(uint32_t raw_lines);
 // --- GPE (Paper III) -------------------------------------------------------
 // Bits one function takes in the GPE table: kind, then (non-static) an
 // origin flag and, if set, the origin; then its coefficients (static: A, B,
-// C, xr, yr as in PE).
-uint32_t gpe_function_bits(DepthFunctionKind k, bool origin);
+// C, xr, yr as in PE). local: the frame's descriptors are expanded per block
+// (DescriptorOrigin::Local): every non-static function has its expansion
+// point instead of the flag: origin, t0 for moving kinds, u0 and v0 for lens kinds.
+uint32_t gpe_function_bits(DepthFunctionKind k, bool origin, bool local = false);
 // Line counts GPE compresses to: Paper III's 1, 2, 3, 4, 8, below raw_lines.
 bool gpe_valid_lines(uint32_t lines, uint32_t raw_lines);
 // Functions of one kind a GPE mode holds (the rows of Paper III Tables 3 and 4
 // in our bit counts): the largest F with header + F * bits + n * index_bits(F + c)
 // <= lines * 512 (0 if none).
-uint32_t gpe_capacity(uint32_t n, uint32_t lines, DepthFunctionKind k, bool clear, bool origin = false);
+uint32_t gpe_capacity(uint32_t n, uint32_t lines, DepthFunctionKind k, bool clear, bool origin = false,
+                      bool local = false);
 
 class PlaneCodec : public TileCodec {
 public:

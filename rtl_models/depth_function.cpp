@@ -155,10 +155,18 @@ DepthFunction DepthFunction::rebased(double bx, double by) const {
             break;
     }
     for (int i = 0; i < 18; ++i) r.k[i] = float(d[i]);
+    r.at.x = float(bx);
+    r.at.y = float(by);
     return r;
 }
 
 float DepthFunction::eval(float x, float y, float t, float u, float v, const DepthGlobals& g) const {
+    // Relative to the expansion point (exact for the screen form: all 0).
+    x -= at.x;
+    y -= at.y;
+    t -= at.t;
+    u -= at.u;
+    v -= at.v;
     float N, D;
     switch (kind) {
         case DepthFunctionKind::Translation:
@@ -184,6 +192,36 @@ float DepthFunction::eval(float x, float y, float t, float u, float v, const Dep
             break;
         }
         case DepthFunctionKind::MotionDefocus: {
+            if (motion_vectors) {
+                // Local form: vertex 0 and the edges E1 = P1 - P0, E2 = P2 - P0
+                // at (t, u, v), moved so the sample sits at the origin. Then
+                // N = (E1 x E2)_z and D = P0 . (E1 x E2): the edges are as small
+                // as the triangle and keep their relative precision, and
+                // q = N / D = 1 / (w0 + P0'_xy . n_xy / n_z) is the plane
+                // through vertex 0, whose error scales with the depth spread.
+                float P0[3], E[2][3];
+                for (int c = 0; c < 3; ++c) P0[c] = k[c] + t * k[9 + c];
+                const float cv = g.c0 + g.c1 * P0[2];
+                P0[0] += cv * g.lens_x * u;
+                P0[1] += cv * g.lens_y * v;
+                P0[0] -= x * P0[2];
+                P0[1] -= y * P0[2];
+                for (int j = 0; j < 2; ++j) {
+                    float* e = E[j];
+                    for (int c = 0; c < 3; ++c) e[c] = k[3 + 3 * j + c] + t * k[12 + 3 * j + c];
+                    const float ce = g.c1 * e[2];  // the lens shear differs by c1 (w_j - w_0)
+                    e[0] += ce * g.lens_x * u;
+                    e[1] += ce * g.lens_y * v;
+                    e[0] -= x * e[2];
+                    e[1] -= y * e[2];
+                }
+                const float nx = E[0][1] * E[1][2] - E[0][2] * E[1][1];
+                const float ny = E[0][2] * E[1][0] - E[0][0] * E[1][2];
+                const float nz = E[0][0] * E[1][1] - E[0][1] * E[1][0];
+                N = nz;
+                D = P0[0] * nx + P0[1] * ny + P0[2] * nz;
+                break;
+            }
             // Vertices at (t, u, v), moved so the sample sits at the origin
             // (x' = x_p - x w, y' = y_p - y w; a shear of determinant 1): then
             // N = sum of (P'_i x P'_j).z and D = det(P'), with far less
@@ -214,6 +252,147 @@ float DepthFunction::eval(float x, float y, float t, float u, float v, const Dep
     }
     float q = N / D;
     return g.a + g.b * q;
+}
+
+DepthWindows make_depth_windows(const HomogeneousTriangle& h, const DepthGlobals& g) {
+    DepthWindows w;
+    constexpr int B = DepthWindows::kCount;
+    for (int b = 0; b < B; ++b) {
+        double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+        bool bounded = true;
+        // Every vertex in front of the eye at both ends: the triangle at any t in
+        // between is in front too, and a vertex's projection is monotone in t and
+        // in each lens coordinate, so the ends' lens-corner projections bound it.
+        for (int k = 0; k < 3 && bounded; ++k)
+            for (int end = 0; end < 2 && bounded; ++end) {
+                const double t = double(b + end) / B;
+                const glm::dvec3 P = h.open[k] + t * (h.close[k] - h.open[k]);
+                const double c = h.coc_open[k] + t * (h.coc_close[k] - h.coc_open[k]);
+                if (!(P.z > 0.0)) { bounded = false; break; }
+                for (int su = -1; su <= 1; su += 2)
+                    for (int sv = -1; sv <= 1; sv += 2) {
+                        const double X = (P.x + c * double(g.lens_x) * su) / P.z;
+                        const double Y = (P.y + c * double(g.lens_y) * sv) / P.z;
+                        x0 = std::min(x0, X); x1 = std::max(x1, X);
+                        y0 = std::min(y0, Y); y1 = std::max(y1, Y);
+                    }
+            }
+        if (!bounded || !(x0 <= x1) || !(y0 <= y1)) { x0 = y0 = -1e30; x1 = y1 = 1e30; }
+        w.box[b][0] = float(std::max(x0 - 1.0, -1e30));
+        w.box[b][1] = float(std::max(y0 - 1.0, -1e30));
+        w.box[b][2] = float(std::min(x1 + 1.0, 1e30));
+        w.box[b][3] = float(std::min(y1 + 1.0, 1e30));
+    }
+    return w;
+}
+
+namespace {
+bool kind_moves(DepthFunctionKind k) {
+    return k == DepthFunctionKind::Translation || k == DepthFunctionKind::VertexMotion ||
+           k == DepthFunctionKind::MotionDefocus;
+}
+bool kind_lens(DepthFunctionKind k) {
+    return k == DepthFunctionKind::Defocus8 || k == DepthFunctionKind::Defocus6 || k == DepthFunctionKind::MotionDefocus;
+}
+}  // namespace
+
+DepthExpansion local_expansion(DepthFunctionKind kind, const HomogeneousTriangle& h, const DepthGlobals& g,
+                               const DepthWindows& w, int bx, int by) {
+    DepthExpansion e;
+    e.x = float(bx);
+    e.y = float(by);
+    if (kind_moves(kind)) {
+        // The windows in which the triangle can reach the block (its sample
+        // times lie there); their middle minimises |t - t0| over them.
+        const float x0 = float(bx), y0 = float(by), x1 = float(bx + kDescriptorBlock), y1 = float(by + kDescriptorBlock);
+        int b0 = -1, b1 = -1;
+        for (int b = 0; b < DepthWindows::kCount; ++b) {
+            const float* q = w.box[b];
+            if (q[0] <= x1 && q[2] >= x0 && q[1] <= y1 && q[3] >= y0) {
+                if (b0 < 0) b0 = b;
+                b1 = b;
+            }
+        }
+        e.t = b0 < 0 ? 0.5f : float(b0 + b1 + 1) * (1.0f / (2 * DepthWindows::kCount));
+    }
+    if (kind_lens(kind)) {
+        // The lens position that brings the centroid (at t0) onto the block's
+        // centre: a pixel moves linearly with each lens coordinate.
+        glm::dvec3 C(0.0);
+        for (int k = 0; k < 3; ++k) C += h.open[k] + double(e.t) * (h.close[k] - h.open[k]);
+        C /= 3.0;
+        if (C.z > 0.0) {
+            const double c = double(g.c0) + double(g.c1) * C.z;
+            const double sx = c * double(g.lens_x) / C.z, sy = c * double(g.lens_y) / C.z;  // pixels per lens unit
+            const double half = 0.5 * kDescriptorBlock;
+            auto pick = [](double want) {
+                if (!std::isfinite(want)) return 0.0f;
+                return float(std::round(std::clamp(want, -1.0, 1.0) * 8.0) / 8.0) + 0.0f;  // + 0: never -0 (a codec stores +0)
+            };
+            if (sx != 0.0) e.u = pick((bx + half - C.x / C.z) / sx);
+            if (sy != 0.0) e.v = pick((by + half - C.y / C.z) / sy);
+        }
+    }
+    return e;
+}
+
+DepthFunction make_local_depth_function(DepthFunctionKind kind, const HomogeneousTriangle& h, const DepthGlobals& g,
+                                        const DepthExpansion& point_in) {
+    // Only the dimensions the kind depends on (a triangle without CoC has no
+    // lens shear even in a frame with a lens).
+    DepthExpansion e = point_in;
+    if (!kind_moves(kind)) e.t = 0.0f;
+    if (!kind_lens(kind)) e.u = e.v = 0.0f;
+    const double bx = e.x, by = e.y, t0 = e.t, u0 = e.u, v0 = e.v;
+    const double lx = g.lens_x, ly = g.lens_y, c0 = g.c0, c1 = g.c1;
+    // Shear to the block corner (x' = x - bx w) and by the lens at (u0, v0)
+    // (x' = x + c(w) lx u0 with c = c0 + c1 w); a motion vector takes only the
+    // parts linear in the vertex (no c0). Both have determinant 1 and keep the
+    // descriptor's form (the lens shear of what remains is c(w) lx (u - u0)).
+    auto point = [&](glm::dvec3 P) {
+        const double c = c0 + c1 * P.z;
+        P.x += c * lx * u0 - bx * P.z;
+        P.y += c * ly * v0 - by * P.z;
+        return P;
+    };
+    auto vec = [&](glm::dvec3 M) {
+        M.x += c1 * M.z * lx * u0 - bx * M.z;
+        M.y += c1 * M.z * ly * v0 - by * M.z;
+        return M;
+    };
+    HomogeneousTriangle m = h;
+    glm::dvec3 A[3], Bm[3];
+    for (int k = 0; k < 3; ++k) {
+        const glm::dvec3 motion = h.close[k] - h.open[k];
+        A[k] = point(h.open[k] + t0 * motion);
+        Bm[k] = vec(motion);
+        m.open[k] = A[k];
+        m.close[k] = A[k] + Bm[k];
+        const double cm = h.coc_close[k] - h.coc_open[k];
+        m.coc_open[k] = h.coc_open[k] + t0 * cm;
+        m.coc_close[k] = m.coc_open[k] + cm;
+    }
+    DepthFunction f;
+    if (kind == DepthFunctionKind::MotionDefocus) {
+        // Vertex 0 and the edges from it at e, then their motion vectors,
+        // each computed in double and rounded once (the edges keep the
+        // triangle's shape to fp32 precision however far it is from e).
+        f.kind = kind;
+        f.motion_vectors = true;
+        for (int c = 0; c < 3; ++c) {
+            f.kd[c] = A[0][c];
+            f.kd[3 + c] = A[1][c] - A[0][c];
+            f.kd[6 + c] = A[2][c] - A[0][c];
+            f.kd[9 + c] = Bm[0][c];
+            f.kd[12 + c] = Bm[1][c] - Bm[0][c];
+            f.kd[15 + c] = Bm[2][c] - Bm[0][c];
+        }
+        for (int i = 0; i < 18; ++i) f.k[i] = float(f.kd[i]);
+    } else {
+        f = make_depth_function(kind, m, g);
+    }
+    f.at = e;
+    return f;
 }
 
 DepthFunctionKind choose_depth_function(const ClipTriangle& t, bool defocus6) {

@@ -24,6 +24,16 @@
 //   MotionDefocus  the 18 raw vertex values (x, y, w of 3 vertices at     18
 //                  open and close, pixel-homogeneous)
 // For complementary formats v = 1 - d = (1 - a) - b N / D: only the globals change.
+//
+// Where the coefficients are expanded (raster.descriptor_origin, DescriptorOrigin):
+// Paper III writes them around the screen origin and t = u = v = 0; evaluated
+// in fp32 that cancels terms of the size of the screen position, the motion
+// and the lens shift against a small result (docs/NUMERICS.md). The local form
+// expands each descriptor around a point near the samples it serves: the
+// corner of the sample's 8x8-pixel block, the middle of the time window in
+// which the triangle can reach that block, and the lens position that brings
+// it there. Same kinds, same coefficient counts, same evaluation; only the
+// point (DepthExpansion) and the coefficients' values differ.
 // Layouts: docs/BIT_LAYOUTS.md.
 #pragma once
 #include <cstdint>
@@ -42,34 +52,61 @@ constexpr int kDepthFunctionKinds = 6;
 const char* depth_function_name(DepthFunctionKind k);
 int depth_function_coefficients(DepthFunctionKind k);  // 5 (plane with its reference point), 5, 13, 8, 6, 18
 
+// Where descriptors are expanded (raster.descriptor_origin).
+//   Screen: around the screen origin and t = u = v = 0 (Paper III as printed).
+//   Grid8:  re-based on each 8x8 block's corner in x, y only, from the screen
+//           form's unrounded coefficients (kept to reproduce earlier results).
+//   Local:  around a point per 8x8 block in (x, y, t, u, v), computed in double
+//           from the vertices moved there (local_expansion, make_local_depth_function).
+enum class DescriptorOrigin : uint8_t { Screen = 0, Grid8 = 1, Local = 2 };
+constexpr int kDescriptorBlock = 8;  // pixels: the fixed grid of Grid8 and Local
+
 // Per-frame constants every descriptor shares.
 struct DepthGlobals {
     float a = 0, b = 0;            // v = a + b N / D (already flipped for complementary formats)
     float c0 = 0, c1 = 0;          // clip-space circle of confusion c = c0 + c1 w (signed)
     float lens_x = 0, lens_y = 0;  // pixel-homogeneous shear a unit lens coordinate gives: W/2, -xi H/2
     double near_w = 0;             // clip w where clip z = 0 (the near plane); visible points have w >= near_w
-    // Descriptor origin: false = screen-absolute pixel positions (Paper III as
-    // printed); true = each 8x8-pixel block of the screen has the descriptor
-    // re-based on its own corner (a fixed grid, independent of the tile
-    // configuration), which removes most of the cancellation (NUMERICS.md).
-    bool grid8 = false;
+    // Descriptor origin. The grid is fixed, so the depth buffer does not depend
+    // on the tile configuration; the choice changes the fp32 arithmetic, and so
+    // the depth buffer's bits, by the evaluation error (docs/NUMERICS.md).
+    DescriptorOrigin origin = DescriptorOrigin::Screen;
 };
 
 // From the projection (clip z = a w + b), the lens and the viewport.
 DepthGlobals make_depth_globals(const glm::dmat4& proj, double coc_c0, double coc_c1, double lens_aspect_xi,
                                 int width, int height, DepthFormat fmt);
 
+// The point a descriptor is expanded around: its polynomials are in
+// (x - x0, y - y0, t - t0, u - u0, v - v0). All fields are exact fp32 values
+// on coarse grids (x0, y0 block corners; t0 a multiple of 1/32; u0, v0 of 1/8),
+// so the differences are exact or nearly so and a codec can store the point in
+// a few bits (docs/CODECS_FUNCTION.md).
+struct DepthExpansion {
+    float x = 0, y = 0, t = 0, u = 0, v = 0;
+    bool operator==(const DepthExpansion& o) const {
+        return x == o.x && y == o.y && t == o.t && u == o.u && v == o.v;
+    }
+    bool operator!=(const DepthExpansion& o) const { return !(*this == o); }
+};
+
 struct DepthFunction {
     DepthFunctionKind kind = DepthFunctionKind::StaticPlane;
     float k[18] = {};
     double kd[18] = {};  // the same coefficients before rounding (for re-basing)
+    DepthExpansion at;   // expansion point (all 0: Paper III's screen form)
+    // MotionDefocus only, the local form: k[0..8] are vertex 0 and the edges
+    // P1 - P0, P2 - P0 at `at`, k[9..17] their motion vectors (each computed in
+    // double and rounded once); false: k[0..8] the vertices at shutter open and
+    // k[9..17] at close (Paper III's 18 values).
+    bool motion_vectors = false;
 
-    // v at pixel position (x, y), time t, lens (u, v); may be non-finite when D = 0.
-    // (x, y) are relative to the descriptor's origin (0, 0 unless re-based).
+    // v at pixel position (x, y), time t, lens (u, v), all absolute: the
+    // expansion point is subtracted first. May be non-finite when D = 0.
     float eval(float x, float y, float t, float u, float v, const DepthGlobals& g) const;
 
     // The descriptor with its origin moved to pixel (bx, by), computed from
-    // the unrounded coefficients and rounded once: evaluate it at (x - bx, y - by).
+    // the unrounded coefficients and rounded once (DescriptorOrigin::Grid8).
     DepthFunction rebased(double bx, double by) const;
 };
 
@@ -83,6 +120,32 @@ HomogeneousTriangle to_homogeneous(const ClipTriangle& t, int width, int height)
 // Sets up the descriptor of `kind` for the triangle (coefficients computed in
 // double from the record, rounded once to fp32).
 DepthFunction make_depth_function(DepthFunctionKind kind, const HomogeneousTriangle& h, const DepthGlobals& g);
+
+// Screen bounds of a moving or defocused triangle per time window (1/16 of the
+// shutter each, over every lens position), for choosing expansion points; a
+// window whose ends put a vertex at w <= 0 is unbounded. Computed from the
+// vertices only, so it does not depend on how coverage is traversed.
+struct DepthWindows {
+    static constexpr int kCount = 16;
+    float box[kCount][4];  // x0, y0, x1, y1; widened by a pixel
+};
+DepthWindows make_depth_windows(const HomogeneousTriangle& h, const DepthGlobals& g);
+
+// The local expansion point of a kind for the block with corner (bx, by)
+// (multiples of kDescriptorBlock): the corner; for moving kinds t0 = the middle
+// of the windows whose bounds meet the block (1/2 if none), a multiple of 1/32;
+// for lens kinds the lens position, rounded to 1/8 in [-1, 1], that puts the
+// triangle's centroid (at t0) on the block's centre.
+DepthExpansion local_expansion(DepthFunctionKind kind, const HomogeneousTriangle& h, const DepthGlobals& g,
+                               const DepthWindows& w, int bx, int by);
+
+// The descriptor of `kind` expanded around `e`: the vertices are moved to e
+// in double (sheared to the block corner, taken at t0, lens-sheared by
+// (u0, v0); each a map of determinant 1 that keeps the descriptor's form),
+// then set up as make_depth_function does (MotionDefocus: vertices at e and
+// motion vectors). Evaluate with eval() at absolute coordinates.
+DepthFunction make_local_depth_function(DepthFunctionKind kind, const HomogeneousTriangle& h, const DepthGlobals& g,
+                                        const DepthExpansion& e);
 
 // The cheapest exact kind for a non-static triangle (StaticPlane is never returned;
 // static triangles take the integer path). defocus6: use the 6-coefficient form.

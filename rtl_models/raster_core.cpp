@@ -21,7 +21,7 @@ SetupResult setup_stochastic(const ClipTriangle& tri, const TileGeometry& geo, T
     s.globals = &g;
     s.hom = to_homogeneous(tri, geo.width, geo.height);
     s.fn = make_depth_function(choose_depth_function(tri, defocus6), s.hom, g);
-    s.block_x = s.block_y = -1;
+    s.reset_blocks();
     for (int i = 0; i < depth_function_coefficients(s.fn.kind); ++i)
         if (!std::isfinite(s.fn.k[i])) return SetupResult::Degenerate;
     s.front_facing = true;  // per sample
@@ -102,6 +102,21 @@ SetupResult setup_stochastic(const ClipTriangle& tri, const TileGeometry& geo, T
 }
 
 }  // namespace
+
+void TriangleSetup::fill_block(int slot, int bx, int by) const {
+    if (globals->origin == DescriptorOrigin::Grid8) {
+        blocks_[slot] = fn.rebased(bx, by);
+    } else {
+        if (!windows_ready_) {
+            windows_ = make_depth_windows(hom, *globals);
+            windows_ready_ = true;
+        }
+        blocks_[slot] = make_local_depth_function(fn.kind, hom, *globals,
+                                                  local_expansion(fn.kind, hom, *globals, windows_, bx, by));
+    }
+    block_x_[slot] = bx;
+    block_y_[slot] = by;
+}
 
 bool stochastic_sample(const TriangleSetup& s, const SamplePattern& pat, DepthFormat fmt, int px, int py, int i,
                        uint32_t& word) {

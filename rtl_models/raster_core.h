@@ -63,25 +63,43 @@ struct TriangleSetup {
     bool stochastic = false;
     static constexpr int kTimeBuckets = 16;
     float bucket_box[kTimeBuckets][4];  // screen bounds (x0, y0, x1, y1) over t in bucket k (all lens positions)
-    DepthFunction fn;
+    DepthFunction fn;  // Paper III's screen form (Grid8 re-bases it; Local uses its kind)
     HomogeneousTriangle hom;
     const DepthGlobals* globals = nullptr;
-    // With globals->grid8: the descriptor of the 8x8 block last evaluated.
-    mutable DepthFunction block_fn;
-    mutable int block_x = -1, block_y = -1;
 
-    // v of the descriptor at sample position (x, y) of pixel (px, py).
-    float eval_depth(int px, int py, float x, float y, float t, float u, float v) const {
-        // The raw motion+defocus form already evaluates around the sample itself.
-        if (!globals->grid8 || fn.kind == DepthFunctionKind::MotionDefocus) return fn.eval(x, y, t, u, v, *globals);
-        const int bx = px & ~7, by = py & ~7;
-        if (bx != block_x || by != block_y) {
-            block_fn = fn.rebased(bx, by);
-            block_x = bx;
-            block_y = by;
-        }
-        return block_fn.eval(x - float(bx), y - float(by), t, u, v, *globals);
+    // The descriptor the samples of pixel (px, py) are evaluated with: fn
+    // (DescriptorOrigin::Screen), or that of the pixel's 8x8 block (Grid8,
+    // Local), which depends on the triangle and the block only. Computed on
+    // first use and cached, four blocks at a time (a 16x16 tile's), so the
+    // order in which samples are evaluated never changes a value.
+    const DepthFunction& block_function(int px, int py) const {
+        const DescriptorOrigin o = globals->origin;
+        // Grid8 leaves the raw motion+defocus form alone: it evaluates around the sample already.
+        if (o == DescriptorOrigin::Screen || (o == DescriptorOrigin::Grid8 && fn.kind == DepthFunctionKind::MotionDefocus))
+            return fn;
+        const int bx = px & ~(kDescriptorBlock - 1), by = py & ~(kDescriptorBlock - 1);
+        const int slot = ((by / kDescriptorBlock) & 1) * 2 + ((bx / kDescriptorBlock) & 1);
+        if (block_x_[slot] != bx || block_y_[slot] != by) fill_block(slot, bx, by);
+        return blocks_[slot];
     }
+
+    // v of the descriptor at sample position (x, y), time t, lens (u, v) of pixel (px, py).
+    float eval_depth(int px, int py, float x, float y, float t, float u, float v) const {
+        return block_function(px, py).eval(x, y, t, u, v, *globals);
+    }
+
+    // Forgets the cached block descriptors (setup of a new triangle).
+    void reset_blocks() const {
+        for (int i = 0; i < 4; ++i) block_x_[i] = block_y_[i] = -1;
+        windows_ready_ = false;
+    }
+
+private:
+    void fill_block(int slot, int bx, int by) const;
+    mutable DepthFunction blocks_[4];
+    mutable int block_x_[4] = {-1, -1, -1, -1}, block_y_[4] = {-1, -1, -1, -1};
+    mutable DepthWindows windows_;  // Local: the triangle's time windows (on first use)
+    mutable bool windows_ready_ = false;
 };
 
 // Setup of a triangle. Static triangles take the exact integer path; others

@@ -13,25 +13,37 @@ namespace stochz {
 
 using namespace sc_core;
 
-StoredFunction stored_function(const TriangleSetup& s, const TileGeometry& geo, int tile_x, int tile_y) {
-    StoredFunction f;
+void tile_functions(const TriangleSetup& s, const TileGeometry& geo, int tile_x, int tile_y, const uint8_t* want,
+                    std::vector<StoredFunction>& out, uint8_t* fn_of) {
+    out.clear();
+    const uint32_t n = uint32_t(geo.samples_per_tile());
     if (!s.stochastic) {
+        StoredFunction f;
         f.kind = DepthFunctionKind::StaticPlane;
         f.plane = s.plane;
-        return f;
+        out.push_back(f);
+        for (uint32_t i = 0; i < n; ++i) fn_of[i] = 0;
+        return;
     }
-    f.kind = s.fn.kind;
-    if (s.globals->grid8 && s.fn.kind != DepthFunctionKind::MotionDefocus) {
-        // TriangleSetup::eval_depth re-bases per 8x8 block; a tile of at most
-        // 8x8 pixels (config check) lies in one block.
-        const int bx = (tile_x * geo.tile_w) & ~7, by = (tile_y * geo.tile_h) & ~7;
-        f.fn = s.fn.rebased(bx, by);
-        f.origin_x = float(bx);
-        f.origin_y = float(by);
-    } else {
-        f.fn = s.fn;
+    // Samples are pixel row-major, then slot; a block is 8x8 pixels of the fixed grid.
+    const int x0 = tile_x * geo.tile_w, y0 = tile_y * geo.tile_h, spp = geo.n();
+    const int bw = (geo.tile_w + kDescriptorBlock - 1) / kDescriptorBlock;
+    const int blocks = bw * ((geo.tile_h + kDescriptorBlock - 1) / kDescriptorBlock);
+    uint8_t slot[(64 / kDescriptorBlock) * (64 / kDescriptorBlock)];
+    std::memset(slot, 0xff, sizeof slot);
+    for (uint32_t i = 0; i < n; ++i) {
+        if (!want[i]) continue;
+        const int p = int(i) / spp, lx = p % geo.tile_w, ly = p / geo.tile_w;
+        const int b = blocks > 1 ? (ly / kDescriptorBlock) * bw + lx / kDescriptorBlock : 0;
+        if (slot[b] == 0xff) {
+            StoredFunction f;
+            f.kind = s.fn.kind;
+            f.fn = s.block_function(x0 + lx, y0 + ly);  // the function of the sample's block
+            slot[b] = uint8_t(out.size());
+            out.push_back(f);
+        }
+        fn_of[i] = slot[b];
     }
-    return f;
 }
 
 static CodecUnit::Placement parse_placement(const Config::Codec& c) {
@@ -293,7 +305,8 @@ TileFunctions& CodecUnit::resident(uint32_t tile) {
     return *p;
 }
 
-void CodecUnit::merge_function(uint32_t tile, const StoredFunction* f, const uint8_t* written) {
+void CodecUnit::merge_functions(uint32_t tile, const std::vector<StoredFunction>& fs, const uint8_t* written,
+                                const uint8_t* fn_of) {
     TileFunctions& t = resident(tile);
     const uint32_t n = uint32_t(geo_.samples_per_tile());
     if (t.fns.size() >= 32) {
@@ -312,18 +325,15 @@ void CodecUnit::merge_function(uint32_t tile, const StoredFunction* f, const uin
             if (t.index[i] < t.fns.size()) t.index[i] = remap[t.index[i]];
         t.fns.swap(kept);
     }
-    if (t.fns.size() >= kClearIndex - 1) {  // cannot index more (not reached with the compaction above)
+    if (t.fns.size() + fs.size() >= kClearIndex - 1) {  // cannot index more (not reached with the compaction above)
         t.fns.clear();
         for (uint32_t i = 0; i < n; ++i)
             if (t.index[i] != kClearIndex) t.index[i] = kNoFunction;
     }
-    uint8_t k = kNoFunction;
-    if (f) {
-        t.fns.push_back(*f);
-        k = uint8_t(t.fns.size() - 1);
-    }
+    const uint32_t base = uint32_t(t.fns.size());
+    t.fns.insert(t.fns.end(), fs.begin(), fs.end());
     for (uint32_t i = 0; i < n; ++i)
-        if (written[i]) t.index[i] = k;
+        if (written[i]) t.index[i] = fs.empty() ? kNoFunction : uint8_t(base + fn_of[i]);
 }
 
 bool CodecUnit::decode(uint32_t tile, const TileHeader& h, const uint8_t* lines, uint32_t* words) {

@@ -94,9 +94,11 @@ public:
     // depth unit merges each triangle's function here (written[i] != 0: the
     // triangle wrote sample i) and the write-back compresses with them.
     bool post_functions() const { return placement_ == Placement::Post && codec_->needs_functions(); }
-    // f == nullptr: the samples were written by the shader's depth output,
-    // not by any function (they can no longer be function-encoded).
-    void merge_function(uint32_t tile, const StoredFunction* f, const uint8_t* written);
+    // Sample i with written[i] takes fs[fn_of[i]]; fs empty: the samples were
+    // written by the shader's depth output, not by any function (they can no
+    // longer be function-encoded).
+    void merge_functions(uint32_t tile, const std::vector<StoredFunction>& fs, const uint8_t* written,
+                         const uint8_t* fn_of);
 
     // Untimed decode of a tile from `lines` (its stored lines), for readback
     // and debug; false on a malformed tile.
@@ -162,8 +164,13 @@ private:
     nlohmann::json survey_;
 };
 
-// The StoredFunction of a triangle's depth in tile (tx, ty), as the rasterizer
-// evaluates it (plane, or descriptor re-based per raster.descriptor_origin).
-StoredFunction stored_function(const TriangleSetup& s, const TileGeometry& geo, int tile_x, int tile_y);
+// The depth functions a triangle gives the samples of tile (tile_x, tile_y),
+// exactly as the rasterizer evaluates them (TriangleSetup::block_function):
+// one plane, one screen-form descriptor, or with raster.descriptor_origin =
+// grid8 / local one descriptor per 8x8 block of the tile holding a sample i
+// with want[i] (a tile of at most 8x8 pixels lies in one block). Clears `out`;
+// fn_of[i] = the index in `out` of sample i's function, for every i with want[i].
+void tile_functions(const TriangleSetup& s, const TileGeometry& geo, int tile_x, int tile_y, const uint8_t* want,
+                    std::vector<StoredFunction>& out, uint8_t* fn_of);
 
 }  // namespace stochz

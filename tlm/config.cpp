@@ -182,8 +182,6 @@ bool pow2(uint64_t v) { return v && !(v & (v - 1)); }
 void check_codec_combination(const Config& c, const std::string& file) {
     const Config::Codec& k = c.codec;
     if (!k.compressing()) return;  // RAW: the placement changes nothing
-    const auto codec = make_codec(k.options());
-    const bool fn = codec->needs_functions();
     const uint64_t tile_bytes = uint64_t(c.raster.tile_width) * c.raster.tile_height * c.tile_samples() * 4;
     if (k.placement == "hybrid" && k.name != "depth_offset")
         throw input_error(file, "codec.placement",
@@ -191,9 +189,6 @@ void check_codec_combination(const Config& c, const std::string& file) {
     if (k.do_update == "opportunistic" && k.placement == "post")
         throw input_error(file, "codec.depth_offset.update",
                           "opportunistic depth offset needs the triangle's HiZ bounds: placement pre or hybrid");
-    if (fn && c.raster.descriptor_origin == "grid8" && (c.raster.tile_width > 8 || c.raster.tile_height > 8))
-        throw input_error(file, "raster.descriptor_origin",
-                          "grid8 re-bases descriptors per 8x8 block: a function codec needs tiles of at most 8x8 pixels");
     if (k.placement == "post") {
         // The post-cache depth cache allocates whole tiles.
         const uint64_t lines = uint64_t(c.cache.depth.size_kb) * 1024 / tile_bytes;
@@ -298,7 +293,7 @@ Config parse_config(const json& cfg, const std::string& file) {
     c.raster.defocus_coefficients = uint32_t(r.u("raster.defocus_coefficients", 6, 8));
     if (c.raster.defocus_coefficients != 6 && c.raster.defocus_coefficients != 8)
         throw input_error(file, "raster.defocus_coefficients", "must be 8 or 6");
-    c.raster.descriptor_origin = r.s("raster.descriptor_origin", {"screen", "grid8"});
+    c.raster.descriptor_origin = r.s("raster.descriptor_origin", {"local", "screen", "grid8"});
     c.raster.samples_per_cycle = uint32_t(r.u("raster.samples_per_cycle", 1, 4096));
     c.raster.setup_cycles = uint32_t(r.u("raster.setup_cycles", 0, 10000));
     c.raster.fifo_depth = uint32_t(r.u("raster.fifo_depth", 1, 4096));

@@ -87,7 +87,8 @@ struct Config {
         uint32_t tile_samples = 0;         // n samples a pixel in a tile; 0 = spp
         std::string tile_split = "time";   // how n < spp splits a pixel's samples: time | lens
         uint32_t defocus_coefficients = 8; // 8 (Paper III Eq. 32) or 6 (its addendum, corrected)
-        std::string descriptor_origin = "screen";  // screen (Paper III) | grid8 (re-based per 8x8 block)
+        // local (expanded per 8x8 block in x, y, t, u, v) | screen (Paper III) | grid8 (re-based in x, y only)
+        std::string descriptor_origin = "local";
         uint32_t samples_per_cycle = 16;
         uint32_t setup_cycles = 2;
         uint32_t fifo_depth = 8;

@@ -42,12 +42,15 @@ void DepthUnit::attach_codec(CodecUnit* codec) {
     codec_ = codec;
     if (codec_->needs_functions()) fns_ = std::make_unique<TileFunctions>();
     before_.resize(words_.size());
+    written_mask_.resize(words_.size());
+    fn_of_.resize(words_.size());
 }
 
 void DepthUnit::attach_post_function_codec(CodecUnit* codec) {
     post_fn_codec_ = codec;
     before_.resize(words_.size());
     written_mask_.resize(words_.size());
+    fn_of_.resize(words_.size());
 }
 
 void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
@@ -160,19 +163,19 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
             // Merge: the triangle's depth function joins the tile's functions
             // and owns every sample it wrote.
             if (!header.clear && !compressed) fns_->fns.clear();  // overwritten: nothing old survives
-            if (fns_->fns.size() >= kClearIndex - 1) {            // cannot index more: forget them all
+            for (uint32_t i = 0; i < n; ++i) written_mask_[i] = words_[i] != before_[i] || overwritten;
+            // With the shader's depth output the words are not the function's.
+            if (t.shaded_words) tile_fns_.clear();
+            else tile_functions(s, geo_, cov.tile_x, cov.tile_y, written_mask_.data(), tile_fns_, fn_of_.data());
+            if (fns_->fns.size() + tile_fns_.size() >= kClearIndex - 1) {  // cannot index more: forget them all
                 fns_->fns.clear();
                 for (uint32_t i = 0; i < n; ++i)
                     if (fns_->index[i] != kClearIndex) fns_->index[i] = kNoFunction;
             }
-            // With the shader's depth output the words are not the function's.
-            uint8_t k = kNoFunction;
-            if (!t.shaded_words) {
-                fns_->fns.push_back(stored_function(s, geo_, cov.tile_x, cov.tile_y));
-                k = uint8_t(fns_->fns.size() - 1);
-            }
+            const uint32_t base = uint32_t(fns_->fns.size());
+            fns_->fns.insert(fns_->fns.end(), tile_fns_.begin(), tile_fns_.end());
             for (uint32_t i = 0; i < n; ++i)
-                if (words_[i] != before_[i] || overwritten) fns_->index[i] = k;
+                if (written_mask_[i]) fns_->index[i] = tile_fns_.empty() ? kNoFunction : uint8_t(base + fn_of_[i]);
         }
         RefHint hint;
         if (opportunistic_) {
@@ -217,8 +220,9 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
                 const bool read = header_was_clear || need_read[i / kSamplesPerLine];
                 written_mask_[i] = read ? words_[i] != before_[i] : s.state.depth_write;
             }
-        const StoredFunction f = stored_function(s, geo_, cov.tile_x, cov.tile_y);
-        post_fn_codec_->merge_function(t.tile_index, t.shaded_words ? nullptr : &f, written_mask_.data());
+        if (t.shaded_words) tile_fns_.clear();
+        else tile_functions(s, geo_, cov.tile_x, cov.tile_y, written_mask_.data(), tile_fns_, fn_of_.data());
+        post_fn_codec_->merge_functions(t.tile_index, tile_fns_, written_mask_.data(), fn_of_.data());
     }
     if (header != old_header) {
         // With a compressing codec the codec writes headers too (post-cache

@@ -110,6 +110,8 @@ private:
     CodecUnit* codec_ = nullptr;
     CodecUnit* post_fn_codec_ = nullptr;
     std::vector<uint8_t> written_mask_;
+    std::vector<uint8_t> fn_of_;                // per sample: which of tile_fns_ wrote it
+    std::vector<StoredFunction> tile_fns_;      // the triangle's functions in the current tile
     std::unique_ptr<TileFunctions> fns_;
     std::vector<uint32_t> before_;
     bool opportunistic_ = false, headers_shared_ = false;

@@ -32,7 +32,8 @@ using namespace sc_core;
 
 DepthGlobals frame_depth_globals(const Scene& scene, const Config& cfg) {
     DepthGlobals g = scene_depth_globals(scene, cfg.depth.format);
-    g.grid8 = cfg.raster.descriptor_origin == "grid8";
+    const std::string& o = cfg.raster.descriptor_origin;
+    g.origin = o == "screen" ? DescriptorOrigin::Screen : o == "grid8" ? DescriptorOrigin::Grid8 : DescriptorOrigin::Local;
     return g;
 }
 

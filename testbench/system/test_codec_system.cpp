@@ -282,9 +282,7 @@ TEST(CodecSystem, UnimplementedCombinationsAreConfigErrors) {
     expect_config_error("--set codec.name=depth_offset --set codec.placement=pre --set cache.depth.line_bytes=128",
                         "cache.depth.line_bytes");
     expect_config_error("--set codec.name=anchor --set codec.placement=hybrid", "codec.placement");
-    expect_config_error("--set codec.name=plane --set codec.placement=pre --set raster.descriptor_origin=grid8 "
-                        "--set raster.tile_width=16 --set raster.tile_height=16 --set raster.tile_samples=1",
-                        "raster.descriptor_origin");
+    expect_config_error("--set raster.descriptor_origin=tile", "raster.descriptor_origin");
 }
 
 TEST(CodecSystem, PaperPresetsRunAndImagesShowTheModes) {

@@ -39,7 +39,7 @@ bool same_function(const StoredFunction& a, const StoredFunction& b) {
     if (a.kind == DepthFunctionKind::StaticPlane)
         return same_bits(a.plane.A, b.plane.A) && same_bits(a.plane.B, b.plane.B) && same_bits(a.plane.C, b.plane.C) &&
                a.plane.xr == b.plane.xr && a.plane.yr == b.plane.yr;
-    if (a.fn.kind != b.fn.kind || a.origin_x != b.origin_x || a.origin_y != b.origin_y) return false;
+    if (a.fn.kind != b.fn.kind || a.fn.at != b.fn.at || a.fn.motion_vectors != b.fn.motion_vectors) return false;
     for (int i = 0; i < depth_function_coefficients(a.kind); ++i)
         if (!same_bits(a.fn.k[i], b.fn.k[i])) return false;
     return true;
@@ -52,7 +52,8 @@ struct Rig {
     double R = 0.08, F = 6.0;
     Shape shape;
     DepthFormat fmt;
-    bool defocus6 = false, grid8 = false;
+    bool defocus6 = false;
+    DescriptorOrigin origin = DescriptorOrigin::Screen;
     SamplePattern pat;
     TileGeometry geo;
     DepthGlobals g;
@@ -86,7 +87,7 @@ struct Rig {
         ctx.tile_h = uint32_t(geo.tile_h);
         ctx.tile_n = uint32_t(geo.n());
         ctx.sites = sites.data();
-        g.grid8 = grid8;
+        g.origin = origin;
         ctx.globals = &g;
     }
     double c0() const { return -proj[0][0] * R; }
@@ -144,9 +145,10 @@ struct BruteTile {
 };
 
 // Rasterizes the triangles into the rig's tile with a plain per-sample LESS
-// test. Every triangle gets a StoredFunction (with grid8: one per 8x8 block it
-// writes, re-based as the rasterizer evaluates it), appended in draw order
-// even if all its samples are overwritten later (the codec deletes those).
+// test. Every triangle gets a StoredFunction (with grid8 and local: one per
+// 8x8 block it writes, re-based or expanded there with the rtl_models
+// functions the rasterizer uses), appended in draw order even if all its
+// samples are overwritten later (the codec deletes those).
 BruteTile brute_force(Rig& r, const std::vector<ClipTriangle>& tris) {
     BruteTile bt;
     const int n = r.geo.samples_per_tile(), slots = r.geo.n();
@@ -167,7 +169,8 @@ BruteTile brute_force(Rig& r, const std::vector<ClipTriangle>& tris) {
             if (!(depth_key(r.fmt, w) < depth_key(r.fmt, bt.words[i]))) continue;
             bt.words[i] = w;
             ++bt.written;
-            const bool rebase = s.stochastic && r.g.grid8 && s.fn.kind != DepthFunctionKind::MotionDefocus;
+            const bool grid8 = r.g.origin == DescriptorOrigin::Grid8, local = r.g.origin == DescriptorOrigin::Local;
+            const bool rebase = s.stochastic && ((grid8 && s.fn.kind != DepthFunctionKind::MotionDefocus) || local);
             std::pair<int, int> key = rebase ? std::make_pair(px & ~7, py & ~7) : std::make_pair(0, 0);
             auto it = ids.find(key);
             if (it == ids.end()) {
@@ -177,10 +180,12 @@ BruteTile brute_force(Rig& r, const std::vector<ClipTriangle>& tris) {
                     f.plane = s.plane;
                 } else {
                     f.kind = s.fn.kind;
-                    f.fn = rebase ? s.fn.rebased(key.first, key.second) : s.fn;
-                    if (rebase) {
-                        f.origin_x = float(key.first);
-                        f.origin_y = float(key.second);
+                    if (local) {
+                        const DepthExpansion e = local_expansion(s.fn.kind, s.hom, r.g, make_depth_windows(s.hom, r.g),
+                                                                 key.first, key.second);
+                        f.fn = make_local_depth_function(s.fn.kind, s.hom, r.g, e);
+                    } else {
+                        f.fn = rebase ? s.fn.rebased(key.first, key.second) : s.fn;
                     }
                 }
                 it = ids.emplace(key, uint8_t(bt.fns.fns.size())).first;
@@ -195,15 +200,21 @@ BruteTile brute_force(Rig& r, const std::vector<ClipTriangle>& tris) {
 // Bits of a GPE tile as docs/CODECS_FUNCTION.md draws it (restated here, not
 // taken from the codec): 6 header bits, per function its kind and
 // coefficients, n index codes.
-uint32_t doc_gpe_bits(const TileFunctions& tf, uint32_t n, bool any_clear) {
+uint32_t doc_gpe_bits(const TileFunctions& tf, uint32_t n, bool any_clear, bool local = false) {
     uint32_t bits = 6, used = 0;
     for (const StoredFunction& f : tf.fns) {
         ++used;
         if (f.kind == DepthFunctionKind::StaticPlane) {
             bits += 3 + 96 + 46;
+        } else if (local) {  // kind, origin, t0 (moving kinds), u0 v0 (lens kinds), coefficients
+            const bool moves = f.kind == DepthFunctionKind::Translation || f.kind == DepthFunctionKind::VertexMotion ||
+                               f.kind == DepthFunctionKind::MotionDefocus;
+            const bool lens = f.kind == DepthFunctionKind::Defocus8 || f.kind == DepthFunctionKind::Defocus6 ||
+                              f.kind == DepthFunctionKind::MotionDefocus;
+            bits += 3 + 22 + (moves ? 5 : 0) + (lens ? 10 : 0) + 32 * depth_function_coefficients(f.kind);
         } else {
             bits += 3 + 1 + 32 * depth_function_coefficients(f.kind);
-            if (f.origin_x != 0 || f.origin_y != 0) bits += 22;
+            if (f.fn.at.x != 0 || f.fn.at.y != 0) bits += 22;
         }
     }
     uint32_t codes = used + (any_clear ? 1 : 0), ib = 0;
@@ -329,10 +340,10 @@ TEST(GpeCodec, RoundTripOnRasterizedMovingAndDefocusedTiles) {
     uint64_t seed = 100;
     for (const Shape& sh : kShapes)
         for (DepthFormat fmt : kFormats)
-            for (int variant = 0; variant < 3; ++variant) {  // 0: screen origin; 1: grid8 origins; 2: defocus6
+            for (int variant = 0; variant < 5; ++variant) {  // screen; grid8; defocus6; local; local + defocus6
                 Rig r(sh, fmt, seed++);
-                r.grid8 = variant == 1;
-                r.defocus6 = variant == 2;
+                r.origin = variant == 1 ? DescriptorOrigin::Grid8 : variant >= 3 ? DescriptorOrigin::Local : DescriptorOrigin::Screen;
+                r.defocus6 = variant == 2 || variant == 4;
                 GpeCodec codec;
                 std::mt19937 rng(uint32_t(seed * 131));
                 RoundTripStats st;
@@ -353,7 +364,7 @@ TEST(GpeCodec, RoundTripOnRasterizedMovingAndDefocusedTiles) {
                             if (count[j]) kept.push_back(used.fns[j]);
                         used.fns = kept;
                     }
-                    const uint32_t bits = doc_gpe_bits(used, r.ctx.n, any_clear);
+                    const uint32_t bits = doc_gpe_bits(used, r.ctx.n, any_clear, r.origin == DescriptorOrigin::Local);
                     int expect = 0;
                     if (used.fns.size() <= 31)
                         for (int l : {1, 2, 3, 4, 8})
@@ -499,11 +510,45 @@ TEST(FunctionCodecs, PlaneCodecRejectsNonStaticAndOffGridReferencePoints) {
     round_trip(gpe, r, hand_tile(r, {t}, idx), st, 0);
     // An origin off the 8-pixel grid is not encodable either.
     t.fn.kind = DepthFunctionKind::Translation;
-    t.origin_x = 4.0f;
+    t.fn.at.x = 4.0f;
     round_trip(gpe, r, hand_tile(r, {t}, idx), st, 0);
-    t.origin_x = 16376.0f;
-    t.origin_y = 8.0f;
+    t.fn.at.x = 16376.0f;
+    t.fn.at.y = 8.0f;
     round_trip(gpe, r, hand_tile(r, {t}, idx), st, 1);
+    // Outside a frame of local descriptors an expansion in time, or motion vectors, have no field.
+    t.fn.at.t = 0.5f;
+    round_trip(gpe, r, hand_tile(r, {t}, idx), st, 0);
+    t.fn.at.t = 0.0f;
+    t.fn.motion_vectors = true;
+    round_trip(gpe, r, hand_tile(r, {t}, idx), st, 0);
+    t.fn.motion_vectors = false;
+    // In one: t0 off its 1/32 grid, a lens point off the 1/8 grid or outside [-1, 1], a
+    // lens point on a kind without lens, or raw motion+defocus vertices are not encodable.
+    r.origin = DescriptorOrigin::Local;
+    r.set_tile(1, 1, 0);
+    round_trip(gpe, r, hand_tile(r, {t}, idx), st, 1);
+    t.fn.at.t = 31.0f / 32.0f;
+    round_trip(gpe, r, hand_tile(r, {t}, idx), st, 1);
+    for (float bad : {1.0f, 0.3f, -0.125f}) {
+        t.fn.at.t = bad;
+        round_trip(gpe, r, hand_tile(r, {t}, idx), st, 0);
+    }
+    t.fn.at.t = 0.5f;
+    t.fn.at.u = 0.25f;
+    round_trip(gpe, r, hand_tile(r, {t}, idx), st, 0);
+    StoredFunction d = t;
+    d.kind = d.fn.kind = DepthFunctionKind::Defocus8;
+    d.fn.at.t = 0.0f;
+    round_trip(gpe, r, hand_tile(r, {d}, idx), st, 1);
+    for (float bad : {0.3f, 1.125f, -1.5f}) {
+        d.fn.at.v = bad;
+        round_trip(gpe, r, hand_tile(r, {d}, idx), st, 0);
+    }
+    StoredFunction m = t;
+    m.kind = m.fn.kind = DepthFunctionKind::MotionDefocus;
+    round_trip(gpe, r, hand_tile(r, {m}, idx), st, 0);  // motion_vectors false
+    m.fn.motion_vectors = true;
+    round_trip(gpe, r, hand_tile(r, {m}, idx), st, 2);  // 6 + 616 bits, one function: no index bits
 }
 
 TEST(FunctionCodecs, ExtremeCoefficientsRoundTrip) {
@@ -528,8 +573,8 @@ TEST(FunctionCodecs, ExtremeCoefficientsRoundTrip) {
                 for (int q = 0; q < 18; ++q) f.fn.k[q] = vals[rng() % 11];
                 f.plane = DepthPlane{vals[rng() % 11], vals[rng() % 11], vals[rng() % 11], 8.0f, 8.5f};
                 if (f.kind != DepthFunctionKind::StaticPlane && rng() % 2) {
-                    f.origin_x = 8.0f;
-                    f.origin_y = 8.0f;
+                    f.fn.at.x = 8.0f;
+                    f.fn.at.y = 8.0f;
                 }
                 fns.push_back(f);
             }
@@ -777,8 +822,8 @@ TEST(GpeCodec, LayoutIsTheDocumentedOneAndMalformedFieldsAreRejected) {
     t.kind = t.fn.kind = DepthFunctionKind::Translation;
     const float k[5] = {1e-3f, 2e-3f, -0.9f, -2.0f, 0.125f};
     std::memcpy(t.fn.k, k, sizeof k);
-    t.origin_x = 16.0f;
-    t.origin_y = 24.0f;
+    t.fn.at.x = 16.0f;
+    t.fn.at.y = 24.0f;
     std::vector<uint8_t> idx(r.ctx.n);
     for (uint32_t i = 0; i < r.ctx.n; ++i) idx[i] = i % 3 == 2 ? kClearIndex : uint8_t(i % 3);
     BruteTile bt = hand_tile(r, {p, t}, idx);

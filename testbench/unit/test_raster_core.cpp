@@ -3,9 +3,11 @@
 // depth), backface culling by the contract's determinant rule.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "rtl_models/raster_core.h"
+#include "rtl_models/scene.h"
 
 using namespace stochz;
 
@@ -208,4 +210,94 @@ TEST(RasterCore, PlaneDepthMatchesExactDepthWithinAFewUlps) {
     }
     // Loose guard; docs/NUMERICS.md reports the measured figures per format.
     EXPECT_LT(worst, 1e-5);
+}
+
+// The depth a 5D sample gets depends on the triangle and the sample only, never
+// on what was evaluated before (TriangleSetup caches per-block descriptors):
+// every sample of a 48x40-pixel region, for moving, defocused and both kinds of
+// triangles, in each descriptor origin, evaluated in row-major order, in
+// reverse, in a shuffled order and each with a fresh setup, through the tile
+// path with 4x4, 8x8 and 16x16 tiles: the same stored words, bit for bit.
+TEST(RasterCore, StochasticDepthDoesNotDependOnEvaluationOrder) {
+    constexpr int W = 48, H = 40, spp = 4;
+    const SamplePattern pat(spp, 3);
+    const glm::dmat4 proj = make_perspective_d3d(0.9, double(W) / H, 0.5, 50.0);
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<double> U(-1, 1);
+    const DepthFormat fmt = DepthFormat::Unorm24;
+    for (DescriptorOrigin origin : {DescriptorOrigin::Local, DescriptorOrigin::Grid8, DescriptorOrigin::Screen}) {
+        DepthGlobals g = make_depth_globals(proj, -proj[0][0] * 0.1, proj[0][0] * 0.1 / 3.0, proj[1][1] / proj[0][0], W,
+                                            H, fmt);
+        g.origin = origin;
+        int covered = 0;
+        for (int n = 0; n < 24; ++n) {
+            const int kind = n % 3;  // motion, lens, both
+            ClipTriangle t;
+            const glm::dvec3 c(U(rng) * 0.6, U(rng) * 0.4, -3.0 + U(rng));
+            for (int k = 0; k < 3; ++k) {
+                const glm::dvec3 p0 = c + glm::dvec3(U(rng), U(rng), U(rng) * 0.3) * 0.6;
+                const glm::dvec3 p1 = kind == 1 ? p0 : p0 + glm::dvec3(U(rng), U(rng), U(rng)) * 0.3;
+                t.open[k] = glm::vec4(proj * glm::dvec4(p0, 1.0));
+                t.close[k] = glm::vec4(proj * glm::dvec4(p1, 1.0));
+                if (kind != 0) {
+                    t.coc_open[k] = float(g.c0 + g.c1 * t.open[k].w);
+                    t.coc_close[k] = float(g.c0 + g.c1 * t.close[k].w);
+                }
+            }
+            t.flags = RenderState{CullMode::None, CompareFunc::Less, true}.flags();
+            TileGeometry gm = geo(W, H, spp);
+            TriangleSetup a;
+            if (setup_triangle(t, gm, fmt, a, &g) != SetupResult::Ok) continue;
+            // Row-major with one setup: the reference order.
+            std::vector<int64_t> ref(size_t(W) * H * spp, -1);
+            for (int py = 0; py < H; ++py)
+                for (int px = 0; px < W; ++px)
+                    for (int i = 0; i < spp; ++i) {
+                        uint32_t w;
+                        if (stochastic_sample(a, pat, fmt, px, py, i, w)) ref[(size_t(py) * W + px) * spp + i] = w;
+                    }
+            // Reverse, shuffled, and a fresh setup for every sample.
+            std::vector<size_t> order(ref.size());
+            for (size_t i = 0; i < order.size(); ++i) order[i] = order.size() - 1 - i;
+            std::vector<size_t> shuffled = order;
+            std::shuffle(shuffled.begin(), shuffled.end(), rng);
+            for (int pass = 0; pass < 3; ++pass) {
+                TriangleSetup b;
+                ASSERT_EQ(setup_triangle(t, gm, fmt, b, &g), SetupResult::Ok);
+                for (size_t j = 0; j < (pass == 2 ? ref.size() / 7 : ref.size()); ++j) {
+                    const size_t s = pass == 0 ? order[j] : shuffled[j];
+                    if (pass == 2) {
+                        ASSERT_EQ(setup_triangle(t, gm, fmt, b, &g), SetupResult::Ok);
+                    }
+                    const int i = int(s % spp), px = int(s / spp % W), py = int(s / spp / W);
+                    uint32_t w;
+                    const int64_t got = stochastic_sample(b, pat, fmt, px, py, i, w) ? int64_t(w) : -1;
+                    ASSERT_EQ(got, ref[s]) << "pass " << pass << " pixel " << px << "," << py << " sample " << i;
+                }
+            }
+            // The tile path with other tile sizes (blocks cached in another order).
+            for (int ts : {4, 16}) {
+                TileGeometry gt = geo(W, H, spp, ts, ts);
+                TriangleSetup c2;
+                ASSERT_EQ(setup_triangle(t, gt, fmt, c2, &g), SetupResult::Ok);
+                TileCoverage cov;
+                for (int ty = gt.tiles_y() - 1; ty >= 0; --ty)
+                    for (int tx = 0; tx < gt.tiles_x(); ++tx) {
+                        const bool any = rasterize_tile(c2, pat, gt, fmt, tx, ty, cov);
+                        for (int k = 0; k < gt.samples_per_tile(); ++k) {
+                            const int pix = k / spp, i = k % spp;
+                            const int px = tx * ts + pix % ts, py = ty * ts + pix / ts;
+                            if (px >= W || py >= H) continue;
+                            const int64_t want = ref[(size_t(py) * W + px) * spp + i];
+                            ASSERT_EQ(any && cov.mask.test(k), want >= 0);
+                            if (want >= 0) {
+                                ASSERT_EQ(int64_t(triangle_sample_word(c2, pat, fmt, px, py, i)), want);
+                                ++covered;
+                            }
+                        }
+                    }
+            }
+        }
+        EXPECT_GT(covered, 3000);
+    }
 }
