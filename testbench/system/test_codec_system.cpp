@@ -98,10 +98,39 @@ HASH_TEST(chess_defocus, "chess_defocus.json")
 HASH_TEST(chess_motion_defocus, "chess_motion_defocus.json")
 HASH_TEST(skinned_motion, "skinned_motion.json")
 HASH_TEST(spheres_motion, "spheres_motion.json")
+HASH_TEST(skinned_far, "skinned_far.json")
+HASH_TEST(skinned_far_defocus, "skinned_far_defocus.json")
 // Fragment shader state: discard, alpha test and depth output (a shader-written
 // depth is no triangle function: function codecs must not encode it as one).
 HASH_TEST(foliage, "foliage.json")
 HASH_TEST(render_flow, "render_flow.json")
+
+// Descriptors expanded per 8x8 block (raster.descriptor_origin = local, the
+// default, and grid8) in 16x16 tiles: a triangle gives a tile one function per
+// block it writes, and the function codecs still store exactly what the depth
+// unit tested, in both placements.
+TEST(CodecSystem, HashInvariantWithBlockDescriptorsIn16x16Tiles) {
+    const char* tiles = " --set raster.tile_width=16 --set raster.tile_height=16 --set raster.tile_samples=1";
+    struct C { const char* scene; const char* size; const char* origin; };
+    for (const C& c : {C{"chess_motion_defocus.json", " --set scene.width=240 --set scene.height=136", "local"},
+                       C{"skinned_far.json", " --set scene.width=320 --set scene.height=180", "local"},
+                       C{"chess_motion_defocus.json", " --set scene.width=240 --set scene.height=136", "grid8"}}) {
+        const std::string base_sets = std::string(tiles) + c.size + " --set raster.descriptor_origin=" + c.origin;
+        CliRun base = run(c.scene, base_sets);
+        ASSERT_EQ(base.rc, 0) << base.err;
+        const std::string h = base.stats["depth_buffer"]["hash"];
+        for (const char* v : {"--set codec.name=gpe --set codec.placement=pre", "--set codec.name=gpe --set codec.placement=post",
+                              "--set codec.name=combined --set codec.placement=pre",
+                              "--set codec.name=plane --set codec.placement=post"}) {
+            CliRun r = run(c.scene, std::string(v) + base_sets);
+            ASSERT_EQ(r.rc, 0) << v << ": " << r.err;
+            EXPECT_EQ(r.stats["depth_buffer"]["hash"], h) << c.scene << " " << c.origin << " " << v;
+            if (std::string(v).find("gpe") != std::string::npos) {  // moving tiles do compress
+                EXPECT_GT(r.stats["codec"]["compress_ok"].get<uint64_t>(), 0u) << c.scene << " " << v;
+            }
+        }
+    }
+}
 
 TEST(CodecSystem, HashInvariantOnAnimatedGltf) {
     // The motion fixture of the loader tests, as a bare glTF (default camera).

@@ -126,7 +126,10 @@ double err_5d_bound(DepthFormat f) {
     }
 }
 
-void run_and_compare(Scene scene, std::vector<DepthFunctionKind> want_kinds, std::vector<std::string> sets = {}) {
+// shows_problem: the configuration is expected to exceed the allowance (a
+// demonstration that the scene troubles it), not to stay within it.
+void run_and_compare(Scene scene, std::vector<DepthFunctionKind> want_kinds, std::vector<std::string> sets = {},
+                     bool shows_problem = false) {
     nlohmann::json cfgj = default_config_json();
     for (auto& s : sets) apply_set(cfgj, s);
     Config cfg = parse_config(cfgj, "test");
@@ -224,17 +227,22 @@ void run_and_compare(Scene scene, std::vector<DepthFunctionKind> want_kinds, std
     EXPECT_GE(agree_pct, kAgreeMinPct);
     EXPECT_GE(clean_pct, kCleanMinPct);
     EXPECT_EQ(clean_mismatch, 0u) << "pipeline and ray caster see different surfaces on clean samples";
+    if (shows_problem) {
+        EXPECT_GT(max_excess, kBeyondAllowanceMaxLsb) << "the scene no longer shows the problem";
+        return;
+    }
     EXPECT_LE(max_excess, kBeyondAllowanceMaxLsb);
     EXPECT_LE(max_moving_err, err_5d_bound(fmt));
 }
 
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
 
-void run_scene_file(const char* name, std::vector<DepthFunctionKind> kinds, std::vector<std::string> sets = {}) {
+void run_scene_file(const char* name, std::vector<DepthFunctionKind> kinds, std::vector<std::string> sets = {},
+                    bool shows_problem = false) {
     const std::string path = std::string(STOCHZ_SOURCE_DIR) + "/scenes/" + name + ".json";
     if (!exists(path)) GTEST_SKIP() << path << " not present";
     Scene s = load_scene_file(path);
-    run_and_compare(s, kinds, sets);
+    run_and_compare(s, kinds, sets, shows_problem);
 }
 
 }  // namespace
@@ -327,6 +335,21 @@ TEST(RaycastReference, ChessMotionDefocusScene) {
 TEST(RaycastReference, CameraMotionScene) { run_scene_file("camera_motion", {DepthFunctionKind::VertexMotion}, kQuarter); }
 TEST(RaycastReference, SpheresMotionScene) { run_scene_file("spheres_motion", {DepthFunctionKind::Translation}, kQuarter); }
 TEST(RaycastReference, SkinnedMotionScene) { run_scene_file("skinned_motion", {DepthFunctionKind::VertexMotion}, kQuarter); }
+
+// Small, dense, moving meshes far from the screen origin (issue 15), at their own
+// 640x360: a bending, twisting skinned tube of sub-pixel triangles among small
+// moving spheres, without and with a lens. Paper III's screen-form descriptors,
+// which these scenes are made to trouble, must exceed the allowance there.
+TEST(RaycastReference, SkinnedFarScene) {
+    run_scene_file("skinned_far", {DepthFunctionKind::Translation, DepthFunctionKind::VertexMotion});
+}
+TEST(RaycastReference, SkinnedFarDefocusScene) {
+    run_scene_file("skinned_far_defocus", {DepthFunctionKind::Defocus8, DepthFunctionKind::MotionDefocus});
+}
+TEST(RaycastReference, SkinnedFarSceneScreenDescriptorsShowTheProblem) {
+    run_scene_file("skinned_far", {DepthFunctionKind::Translation, DepthFunctionKind::VertexMotion},
+                   {"raster.descriptor_origin=screen"}, true);
+}
 
 // Formats: unorm16 (rounding-limited) and complementary float (set up on 1 - d).
 TEST(RaycastReference, RotatingObjectsComplementary) {
