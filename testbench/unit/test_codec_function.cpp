@@ -667,6 +667,23 @@ TEST(FunctionCodecs, GpeModeCapacitiesMatchHandCounts) {
     EXPECT_EQ(gpe_capacity(256, 4, K::Defocus8, true), 4u);
     // 8x8x1 (64 samples): 1 line static c = 1: 2: 6 + 290 + 128 = 424; 3: 6 + 435 + 128 = 569 -> 2.
     EXPECT_EQ(gpe_capacity(64, 1, K::StaticPlane, true), 2u);
+    // Frames of local descriptors: kind 3 + origin 22, t0 5 (moving kinds), u0 v0 10 (lens kinds), no flag.
+    EXPECT_EQ(gpe_function_bits(K::StaticPlane, false, true), 145u);
+    EXPECT_EQ(gpe_function_bits(K::Translation, false, true), 3u + 22u + 5u + 160u);
+    EXPECT_EQ(gpe_function_bits(K::VertexMotion, true, true), 3u + 22u + 5u + 416u);
+    EXPECT_EQ(gpe_function_bits(K::Defocus8, false, true), 3u + 22u + 10u + 256u);
+    EXPECT_EQ(gpe_function_bits(K::Defocus6, false, true), 3u + 22u + 10u + 192u);
+    EXPECT_EQ(gpe_function_bits(K::MotionDefocus, false, true), 3u + 22u + 15u + 576u);
+    //   256 samples, 8 lines, vertex motion: 7: 6 + 3122 + 768 = 3896; 8: 6 + 3568 + 768 > 4096 -> 7
+    //   translation, 8 lines, c = 1: 15: 6 + 2850 + 1024 = 3880; 16: 6 + 3040 + 1280 > 4096 -> 15
+    //   defocus8, 1 line, c = 0: 6 + 291 = 297 -> 1; c = 1: 6 + 291 + 256 = 553 > 512 -> 0
+    //   64 samples, 1 line, translation c = 1: 1: 6 + 190 + 64 = 260; 2: 6 + 380 + 128 = 514 > 512 -> 1
+    EXPECT_EQ(gpe_capacity(256, 8, K::VertexMotion, false, false, true), 7u);
+    EXPECT_EQ(gpe_capacity(256, 8, K::Translation, true, false, true), 15u);
+    EXPECT_EQ(gpe_capacity(256, 1, K::Defocus8, false, false, true), 1u);
+    EXPECT_EQ(gpe_capacity(256, 1, K::Defocus8, true, false, true), 0u);
+    EXPECT_EQ(gpe_capacity(64, 1, K::Translation, true, false, true), 1u);
+    EXPECT_EQ(gpe_capacity(256, 8, K::MotionDefocus, true, false, true), 5u);
     // Line counts: Paper III's 1, 2, 3, 4, 8, always fewer than RAW.
     EXPECT_TRUE(gpe_valid_lines(8, 16));
     EXPECT_FALSE(gpe_valid_lines(5, 16));

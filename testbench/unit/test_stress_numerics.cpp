@@ -5,7 +5,9 @@
 // depth functions -- and a set of stress cases (near-plane vertices,
 // slivers, tiny and huge scene scales, a far-away camera, triangles turning
 // edge-on during the shutter or over the lens, triangles straddling the
-// focus plane, the tiny and zero motion / aperture limits) it measures
+// focus plane, the tiny and zero motion / aperture limits) it measures, for
+// Paper III's screen form and for the pipeline's local form
+// (raster.descriptor_origin=local, depth_function.h),
 //   - max |fp32 eval - exact| over samples inside the triangle with d in [0, 1]
 //     (exact: reference_depth in long double; for the static plane, the plane
 //     through the snapped vertices in long double);
@@ -239,23 +241,16 @@ LD exact_depth(const Prepared& p, double x, double y, double t, double u, double
     return reference_depth(p.clip, p.g, p.W, p.H, x, y, t, u, v, p.comp);
 }
 
-// Ablation (not what the pipeline does): the same descriptor set up relative to the
-// origin (xr, yr) of the sample's 8x8 tile -- the shear x' = x - xr w of the
-// pixel-homogeneous vertices (determinant 1) -- and evaluated at (x - xr, y - yr),
-// which is exact on the 1/256 grid. Paper III's forms use absolute pixel positions,
-// so N = n.x x + n.y y + n.z cancels terms of size ~W * |n| for a small result.
-float fp32_depth_tile_relative(const Prepared& p, double x, double y, double t, double u, double v) {
+// The pipeline's default form (raster.descriptor_origin=local): the descriptor
+// of the sample's 8x8 block, expanded around that block's point in (x, y, t, u, v)
+// (local_expansion) from the record's vertices, evaluated at the sample.
+float fp32_depth_local(const Prepared& p, double x, double y, double t, double u, double v) {
     if (p.fn == Fn::Static) return p.setup.plane.eval(float(x), float(y));
-    const double xr = std::floor(x / 8.0) * 8.0, yr = std::floor(y / 8.0) * 8.0;
-    HomogeneousTriangle h = to_homogeneous(p.clip, p.W, p.H);
-    for (int k = 0; k < 3; ++k) {
-        h.open[k].x -= xr * h.open[k].z;
-        h.open[k].y -= yr * h.open[k].z;
-        h.close[k].x -= xr * h.close[k].z;
-        h.close[k].y -= yr * h.close[k].z;
-    }
-    const DepthFunction f = make_depth_function(p.f.kind, h, p.g);
-    return f.eval(float(x - xr), float(y - yr), float(t), float(u), float(v), p.g);
+    const HomogeneousTriangle h = to_homogeneous(p.clip, p.W, p.H);
+    const int bx = int(std::floor(x)) & ~7, by = int(std::floor(y)) & ~7;
+    const DepthExpansion e = local_expansion(p.f.kind, h, p.g, make_depth_windows(h, p.g), bx, by);
+    const DepthFunction f = make_local_depth_function(p.f.kind, h, p.g, e);
+    return f.eval(float(x), float(y), float(t), float(u), float(v), p.g);
 }
 
 float fp32_depth(const Prepared& p, double x, double y, double t, double u, double v) {
@@ -466,14 +461,16 @@ struct Stats {
     double max_err = 0;      // all samples
     double max_err_1px = 0;  // samples of triangles with screen area >= 1 px^2 at the sample's (t, u, v)
     double inv_band = 0;     // largest exact |dA - dB| of an inversion
+    size_t inversions_local = 0;  // the same with the local form
+    double inv_band_local = 0;
     double min_area = 1e300; // smallest |screen area| sampled
-    double max_err_tile = 0, max_err_tile_1px = 0;  // ablation: tile-relative descriptor
-    void add(double err, double err_tile, double area) {
+    double max_err_local = 0, max_err_local_1px = 0;  // the same with the local form
+    void add(double err, double err_local, double area) {
         max_err = std::max(max_err, err);
-        max_err_tile = std::max(max_err_tile, err_tile);
+        max_err_local = std::max(max_err_local, err_local);
         if (std::abs(area) >= 1.0) {
             max_err_1px = std::max(max_err_1px, err);
-            max_err_tile_1px = std::max(max_err_tile_1px, err_tile);
+            max_err_local_1px = std::max(max_err_local_1px, err_local);
         }
         min_area = std::min(min_area, std::abs(area));
     }
@@ -523,25 +520,27 @@ Stats run_case(const Case& c, Fn fn, int tris, int per_tri) {
             double x, y;
             if (!sample_inside(A, rng_s, t, u, v, x, y)) continue;
             const LD ea = exact_depth(A, x, y, t, u, v);
-            const float fa = fp32_depth(A, x, y, t, u, v);
+            const float fa = fp32_depth(A, x, y, t, u, v), la = fp32_depth_local(A, x, y, t, u, v);
             ++st.samples;
-            if (!std::isfinite(fa)) { ++st.nonfinite; continue; }
-            st.add(double(std::fabs((LD)fa - ea)), double(std::fabs((LD)fp32_depth_tile_relative(A, x, y, t, u, v) - ea)),
-                   screen_area(A, t, u, v));
+            if (!std::isfinite(fa) || !std::isfinite(la)) { ++st.nonfinite; continue; }
+            st.add(double(std::fabs((LD)fa - ea)), double(std::fabs((LD)la - ea)), screen_area(A, t, u, v));
             if (!B.ok || !inside(B, x, y, t, u, v)) continue;
             const LD eb = exact_depth(B, x, y, t, u, v);
             if (!(eb >= 0 && eb <= 1)) continue;
-            const float fb = fp32_depth(B, x, y, t, u, v);
-            if (!std::isfinite(fb)) { ++st.nonfinite; continue; }
-            st.add(double(std::fabs((LD)fb - eb)), double(std::fabs((LD)fp32_depth_tile_relative(B, x, y, t, u, v) - eb)),
-                   screen_area(B, t, u, v));
+            const float fb = fp32_depth(B, x, y, t, u, v), lb = fp32_depth_local(B, x, y, t, u, v);
+            if (!std::isfinite(fb) || !std::isfinite(lb)) { ++st.nonfinite; continue; }
+            st.add(double(std::fabs((LD)fb - eb)), double(std::fabs((LD)lb - eb)), screen_area(B, t, u, v));
             if (ea == eb) continue;  // exact tie
             ++st.pairs;
-            const int se = ea < eb ? -1 : 1, sf = fa < fb ? -1 : (fa > fb ? 1 : 0);
+            const int se = ea < eb ? -1 : 1, sf = fa < fb ? -1 : (fa > fb ? 1 : 0), sl = la < lb ? -1 : (la > lb ? 1 : 0);
             if (sf != se) {
                 ++st.inversions;
                 st.fp32_ties += sf == 0;
                 st.inv_band = std::max(st.inv_band, double(std::fabs(ea - eb)));
+            }
+            if (sl != se) {
+                ++st.inversions_local;
+                st.inv_band_local = std::max(st.inv_band_local, double(std::fabs(ea - eb)));
             }
         }
     }
@@ -571,6 +570,24 @@ const std::map<std::string, std::array<Measured, 6>>& measured() {
     };
     return m;
 }
+// The same for the local form, the pipeline's default (raster.descriptor_origin=local;
+// the static plane does not change).
+const std::map<std::string, std::array<Measured, 6>>& measured_local() {
+    static const std::map<std::string, std::array<Measured, 6>> m = {
+        {"baseline", {{{1.462, 1.462}, {5.946, 2.59}, {30.2, 23.55}, {9.87, 3.09}, {5.93, 2.75}, {9.98, 2.92}}}},
+        {"near_plane_w0", {{{292.7, 292.7}, {337, 337}, {181, 181}, {18.4, 12.1}, {8.81, 8.81}, {10.0, 10.0}}}},
+        {"sliver", {{{4.598, 4.598}, {11.6, 2.56}, {4268, 17.3}, {50.5, 8.31}, {13.9, 7.43}, {585, 58.7}}}},
+        {"scale_1e-3", {{{2.219, 2.219}, {14.3, 14.3}, {38.0, 34.9}, {8.46, 2.8}, {20.3, 5.41}, {51.0, 51.0}}}},
+        {"scale_1e4", {{{1.741, 1.741}, {2.63, 2.63}, {68.1, 20.5}, {30.2, 2.75}, {5.65, 2.73}, {102, 7.54}}}},
+        {"far_camera", {{{1.604, 1.429}, {2.4, 2.4}, {2.21, 2.21}, {2.67, 2.67}, {2.54, 2.54}, {2.22, 2.22}}}},
+        {"far_camera_complementary", {{{0, 0}, {1.45, 1.45}, {1.41, 1.41}, {1.68, 1.68}, {1.55, 1.55}, {1.41, 1.41}}}},
+        {"edge_on_shutter", {{{925.7, 51.01}, {7.4e+04, 17.0}, {1.1e+04, 333}, {255, 19.9}, {667, 15.6}, {2060, 245}}}},
+        {"focus_straddle", {{{23.38, 23.38}, {41.4, 41.4}, {22.0, 15.3}, {606, 10.6}, {100, 26.3}, {2214, 79.6}}}},
+        {"tiny_motion_aperture", {{{1.571, 1.571}, {2.79, 2.79}, {2.65, 2.65}, {2.66, 2.66}, {2.73, 2.73}, {10.8, 10.8}}}},
+        {"zero_motion_aperture", {{{1.439, 1.439}, {2.67, 2.67}, {2.53, 2.53}, {2.83, 2.83}, {2.75, 2.75}, {2.69, 2.69}}}},
+    };
+    return m;
+}
 double bound(double measured_lsb24) { return 2.0 * measured_lsb24 + 2.0; }
 
 }  // namespace
@@ -582,24 +599,32 @@ TEST(StressNumerics, DescriptorErrorAndInversions) {
             Stats st = run_case(c, fn, 300, 40);
             std::printf("[stress] case=%s fn=%s samples=%zu max_err=%.3g max_err_lsb24=%.3f max_err_lsb24_area_ge_1px=%.3f "
                         "inversions=%zu of %zu fp32_ties=%zu inv_band_lsb24=%.3f min_area_px=%.2g nonfinite=%zu skipped=%zu "
-                        "tile_relative_lsb24=%.3f tile_relative_lsb24_area_ge_1px=%.3f\n",
+                        "local_lsb24=%.3f local_lsb24_area_ge_1px=%.3f local_inversions=%zu local_inv_band_lsb24=%.3f\n",
                         c.name.c_str(), fn_name(fn), st.samples, st.max_err, st.max_err / kLsb24, st.max_err_1px / kLsb24,
                         st.inversions, st.pairs, st.fp32_ties, st.inv_band / kLsb24, st.min_area, st.nonfinite, st.skipped,
-                        st.max_err_tile / kLsb24, st.max_err_tile_1px / kLsb24);
+                        st.max_err_local / kLsb24, st.max_err_local_1px / kLsb24, st.inversions_local,
+                        st.inv_band_local / kLsb24);
             EXPECT_GT(st.samples, 1000u) << c.name << " " << fn_name(fn) << ": sampler starved";
             EXPECT_EQ(st.nonfinite, 0u) << c.name << " " << fn_name(fn);
             const Measured& m = measured().at(c.name)[size_t(fn)];
             EXPECT_LE(st.max_err / kLsb24, bound(m.all)) << c.name << " " << fn_name(fn);
             EXPECT_LE(st.max_err_1px / kLsb24, bound(m.ge1px)) << c.name << " " << fn_name(fn);
+            const Measured& ml = measured_local().at(c.name)[size_t(fn)];
+            EXPECT_LE(st.max_err_local / kLsb24, bound(ml.all)) << c.name << " " << fn_name(fn) << " (local)";
+            EXPECT_LE(st.max_err_local_1px / kLsb24, bound(ml.ge1px)) << c.name << " " << fn_name(fn) << " (local)";
+            // On triangles of at least a pixel the local form is never worse than the screen one.
+            EXPECT_LE(st.max_err_local_1px, st.max_err_1px * 1.05 + 2 * kLsb24) << c.name << " " << fn_name(fn);
             // Inversions: at a 2e-3 rad crossing they stay below 1.5% of the pairs (measured
             // <= 0.6%), except where fp32 d cannot resolve the pair at all (far camera, d
             // within 5e-5 of 1: ~98% ties). Complementary float keeps the static plane's
             // order there (measured 5 of 11853).
             const double rate = st.pairs ? double(st.inversions) / double(st.pairs) : 0.0;
+            const double rate_local = st.pairs ? double(st.inversions_local) / double(st.pairs) : 0.0;
             if (c.name == "far_camera_complementary" && fn == Fn::Static) {
                 EXPECT_LE(rate, 1e-3);
             } else if (c.name.rfind("far_camera", 0) != 0) {
                 EXPECT_LE(rate, 0.015) << c.name << " " << fn_name(fn);
+                EXPECT_LE(rate_local, 0.015) << c.name << " " << fn_name(fn) << " (local)";
             }
             EXPECT_GT(st.pairs, 5000u) << c.name << " " << fn_name(fn) << ": too few crossing samples";
         }
@@ -713,10 +738,13 @@ TEST(StressNumerics, NoNonFiniteReachesTheBuffer) {
     size_t setups = 0, accepted = 0, wild = 0;
     std::map<std::string, size_t> wild_by, accepted_by;
     std::map<SetupResult, size_t> results;
+    for (DescriptorOrigin origin : {DescriptorOrigin::Screen, DescriptorOrigin::Local})
     for (DepthFormat fmt : {DepthFormat::Unorm16, DepthFormat::Unorm24, DepthFormat::Float32, DepthFormat::Float32Complementary}) {
-        const DepthGlobals g = make_depth_globals(r.proj(), l.c0, l.c1, l.xi, r.W, r.H, fmt);
+        DepthGlobals g = make_depth_globals(r.proj(), l.c0, l.c1, l.xi, r.W, r.H, fmt);
+        g.origin = origin;
         for (int mode = 0; mode < 4; ++mode) {
-            // motion only, lens only, both, neither (the static integer path)
+            // motion only, lens only, both, neither (the static integer path; the same in every origin)
+            if (mode == 3 && origin != DescriptorOrigin::Screen) continue;
             const bool motion = mode == 0 || mode == 2, lens = mode == 1 || mode == 2;
             for (const Degenerate& dg : degenerate_records(r, motion, lens))
                 for (bool d6 : {false, true}) {
@@ -736,7 +764,8 @@ TEST(StressNumerics, NoNonFiniteReachesTheBuffer) {
                     ++setups;
                     ++results[res];
                     const std::string what = dg.name + " fmt=" + format_name(fmt) + " motion=" + std::to_string(motion) +
-                                             " lens=" + std::to_string(lens) + " d6=" + std::to_string(d6);
+                                             " lens=" + std::to_string(lens) + " d6=" + std::to_string(d6) +
+                                             (origin == DescriptorOrigin::Local ? " local" : " screen");
                     ASSERT_TRUE(res == SetupResult::Ok || res == SetupResult::Degenerate || res == SetupResult::Culled ||
                                 res == SetupResult::OutsideScreen) << what;
                     if (res != SetupResult::Ok) continue;
