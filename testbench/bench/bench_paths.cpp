@@ -8,6 +8,7 @@
 #include <benchmark/benchmark.h>
 
 #include <random>
+#include <string>
 
 #include "rtl_models/depth_test_core.h"
 #include "rtl_models/frontend_core.h"
@@ -64,8 +65,11 @@ PathFixture& pf() {
     return f;
 }
 
-void run_path(benchmark::State& state, int kind) {
+// origin: where the descriptors are expanded (raster.descriptor_origin), the
+// benchmark's argument: 0 screen (Paper III), 1 grid8, 2 local (the default).
+void run_path(benchmark::State& state, int kind, DescriptorOrigin origin = DescriptorOrigin::Screen) {
     PathFixture& f = pf();
+    f.g.origin = origin;
     const bool defocus6 = kind == int(DepthFunctionKind::Defocus6);
     TriangleSetup s;
     TileCoverage cov;
@@ -84,22 +88,27 @@ void run_path(benchmark::State& state, int kind) {
     }
     if (wrong_kind) state.SkipWithError("triangles took another path");
     state.SetItemsProcessed(int64_t(samples));
-    state.SetLabel(depth_function_name(DepthFunctionKind(kind)));
+    static const char* origins[] = {"screen", "grid8", "local"};
+    state.SetLabel(std::string(depth_function_name(DepthFunctionKind(kind))) +
+                   (kind ? std::string(" ") + origins[int(origin)] : std::string()));
 }
 }  // namespace
 
 static void BM_Path_Static(benchmark::State& s) { run_path(s, 0); }
-static void BM_Path_Translation(benchmark::State& s) { run_path(s, 1); }
-static void BM_Path_VertexMotion(benchmark::State& s) { run_path(s, 2); }
-static void BM_Path_Defocus8(benchmark::State& s) { run_path(s, 3); }
-static void BM_Path_Defocus6(benchmark::State& s) { run_path(s, 4); }
-static void BM_Path_MotionDefocus(benchmark::State& s) { run_path(s, 5); }
+static void BM_Path_Translation(benchmark::State& s) { run_path(s, 1, DescriptorOrigin(s.range(0))); }
+static void BM_Path_VertexMotion(benchmark::State& s) { run_path(s, 2, DescriptorOrigin(s.range(0))); }
+static void BM_Path_Defocus8(benchmark::State& s) { run_path(s, 3, DescriptorOrigin(s.range(0))); }
+static void BM_Path_Defocus6(benchmark::State& s) { run_path(s, 4, DescriptorOrigin(s.range(0))); }
+static void BM_Path_MotionDefocus(benchmark::State& s) { run_path(s, 5, DescriptorOrigin(s.range(0))); }
+// Each 5D path with Paper III's screen descriptors (/origin:0) and the local
+// ones (/origin:2); compare side by side, interleaved:
+//   stochz_bench --benchmark_filter=Path --benchmark_repetitions=5 --benchmark_enable_random_interleaving=true
 BENCHMARK(BM_Path_Static)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Path_Translation)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Path_VertexMotion)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Path_Defocus8)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Path_Defocus6)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Path_MotionDefocus)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Path_Translation)->ArgName("origin")->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Path_VertexMotion)->ArgName("origin")->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Path_Defocus8)->ArgName("origin")->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Path_Defocus6)->ArgName("origin")->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Path_MotionDefocus)->ArgName("origin")->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // The default scene as it is, and described with zero motion and zero aperture.
 namespace {
