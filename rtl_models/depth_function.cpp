@@ -316,21 +316,61 @@ DepthExpansion local_expansion(DepthFunctionKind kind, const HomogeneousTriangle
         e.t = b0 < 0 ? 0.5f : float(b0 + b1 + 1) * (1.0f / (2 * DepthWindows::kCount));
     }
     if (kind_lens(kind)) {
-        // The lens position that brings the centroid (at t0) onto the block's
-        // centre: a pixel moves linearly with each lens coordinate.
-        glm::dvec3 C(0.0);
-        for (int k = 0; k < 3; ++k) C += h.open[k] + double(e.t) * (h.close[k] - h.open[k]);
-        C /= 3.0;
-        if (C.z > 0.0) {
-            const double c = double(g.c0) + double(g.c1) * C.z;
-            const double sx = c * double(g.lens_x) / C.z, sy = c * double(g.lens_y) / C.z;  // pixels per lens unit
-            const double half = 0.5 * kDescriptorBlock;
-            auto pick = [](double want) {
-                if (!std::isfinite(want)) return 0.0f;
-                return float(std::round(std::clamp(want, -1.0, 1.0) * 8.0) / 8.0) + 0.0f;  // + 0: never -0 (a codec stores +0)
+        // The lens window: the lens coordinates at which the triangle can reach
+        // the block (a pixel moves linearly with each lens coordinate, and the
+        // triangle's extent is its vertices'), over the time window for moving
+        // kinds (monotone in t, so its ends bound it). u0, v0: its middle.
+        double t_lo = 0, t_hi = 0;
+        if (kind_moves(kind)) {
+            t_lo = std::max(0.0, double(e.t) - 1.0 / 32);  // at least the windows around t0
+            t_hi = std::min(1.0, double(e.t) + 1.0 / 32);
+            const float x0 = float(bx), y0 = float(by), x1 = float(bx + kDescriptorBlock), y1 = float(by + kDescriptorBlock);
+            for (int b = 0; b < DepthWindows::kCount; ++b) {
+                const float* q = w.box[b];
+                if (q[0] <= x1 && q[2] >= x0 && q[1] <= y1 && q[3] >= y0) {
+                    t_lo = std::min(t_lo, double(b) / DepthWindows::kCount);
+                    t_hi = std::max(t_hi, double(b + 1) / DepthWindows::kCount);
+                }
+            }
+        }
+        // Per vertex and window end: pixel X + sx u, Y + sy v.
+        double X[6], SX[6], Y[6], SY[6];
+        bool ok = true;
+        for (int end = 0; end < 2 && ok; ++end)
+            for (int k = 0; k < 3; ++k) {
+                const double t = end ? t_hi : t_lo;
+                const glm::dvec3 P = h.open[k] + t * (h.close[k] - h.open[k]);
+                if (!(P.z > 0.0)) { ok = false; break; }
+                const double c = double(g.c0) + double(g.c1) * P.z;
+                const int i = end * 3 + k;
+                X[i] = P.x / P.z;
+                Y[i] = P.y / P.z;
+                SX[i] = c * double(g.lens_x) / P.z;
+                SY[i] = c * double(g.lens_y) / P.z;
+            }
+        if (ok) {
+            auto window_middle = [](const double* P, const double* S, double lo_px, double hi_px) {
+                int first = 99, last = -99;
+                for (int j = -8; j <= 8; ++j) {
+                    const double l = j / 8.0;
+                    double mn = 1e300, mx = -1e300;
+                    for (int i = 0; i < 6; ++i) {
+                        mn = std::min(mn, P[i] + S[i] * l);
+                        mx = std::max(mx, P[i] + S[i] * l);
+                    }
+                    if (mn <= hi_px && mx >= lo_px) {
+                        first = std::min(first, j);
+                        last = std::max(last, j);
+                    }
+                }
+                // (The 1/8 grid steps move the triangle by at most sx / 8 between samples;
+                // a window missed in between only costs accuracy, never correctness.)
+                if (first > last) return 0.0f;
+                return float(std::round(0.5 * (first + last)) / 8.0) + 0.0f;  // + 0: never -0 (a codec stores +0)
             };
-            if (sx != 0.0) e.u = pick((bx + half - C.x / C.z) / sx);
-            if (sy != 0.0) e.v = pick((by + half - C.y / C.z) / sy);
+            const double half = 1.0;  // a pixel of margin, as the windows have
+            e.u = window_middle(X, SX, bx - half, bx + kDescriptorBlock + half);
+            e.v = window_middle(Y, SY, by - half, by + kDescriptorBlock + half);
         }
     }
     return e;

@@ -133,9 +133,10 @@ DepthWindows make_depth_windows(const HomogeneousTriangle& h, const DepthGlobals
 
 // The local expansion point of a kind for the block with corner (bx, by)
 // (multiples of kDescriptorBlock): the corner; for moving kinds t0 = the middle
-// of the windows whose bounds meet the block (1/2 if none), a multiple of 1/32;
-// for lens kinds the lens position, rounded to 1/8 in [-1, 1], that puts the
-// triangle's centroid (at t0) on the block's centre.
+// of the time windows whose bounds meet the block (1/2 if none), a multiple of
+// 1/32; for lens kinds (u0, v0) = the middle of the lens coordinates, on the 1/8
+// grid of [-1, 1], at which the triangle's extent (over those time windows)
+// meets the block (0 if none): the samples a block holds lie near the point.
 DepthExpansion local_expansion(DepthFunctionKind kind, const HomogeneousTriangle& h, const DepthGlobals& g,
                                const DepthWindows& w, int bx, int by);
 

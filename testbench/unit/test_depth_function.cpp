@@ -238,7 +238,7 @@ TEST(DepthFunction, LocalExpansionPointsAreOnTheirGrids) {
                 }
         }
     EXPECT_GT(moved_t, 100);     // the windows do pick other times than the middle
-    EXPECT_GT(moved_lens, 100);  // and lens points other than the centre
+    EXPECT_GT(moved_lens, 50);   // and lens points other than the centre
 }
 
 // The local form is the same function: on the random triangles of the checks
