@@ -414,18 +414,29 @@ DepthFunction make_local_depth_function(DepthFunctionKind kind, const Homogeneou
     }
     DepthFunction f;
     if (kind == DepthFunctionKind::MotionDefocus) {
-        // Vertex 0 and the edges from it at e, then their motion vectors,
-        // each computed in double and rounded once (the edges keep the
-        // triangle's shape to fp32 precision however far it is from e).
+        // A base vertex and the edges from it at e, then their motion
+        // vectors, each computed in double and rounded once (the edges keep
+        // the triangle's shape to fp32 precision however far it is from e).
+        // The base is the vertex nearest the block's centre (homogeneous
+        // distance at t0), the vertices rotated cyclically so N and D keep
+        // their signs: the plane through it is evaluated over the shortest offsets.
+        const double half = 0.5 * kDescriptorBlock;
+        int b0 = 0;
+        double best = 1e300;
+        for (int k = 0; k < 3; ++k) {
+            const double d = std::abs(A[k].x - half * A[k].z) + std::abs(A[k].y - half * A[k].z);
+            if (d < best) { best = d; b0 = k; }  // NaN never wins: vertex 0 stays
+        }
+        const int b1 = (b0 + 1) % 3, b2 = (b0 + 2) % 3;
         f.kind = kind;
         f.motion_vectors = true;
         for (int c = 0; c < 3; ++c) {
-            f.kd[c] = A[0][c];
-            f.kd[3 + c] = A[1][c] - A[0][c];
-            f.kd[6 + c] = A[2][c] - A[0][c];
-            f.kd[9 + c] = Bm[0][c];
-            f.kd[12 + c] = Bm[1][c] - Bm[0][c];
-            f.kd[15 + c] = Bm[2][c] - Bm[0][c];
+            f.kd[c] = A[b0][c];
+            f.kd[3 + c] = A[b1][c] - A[b0][c];
+            f.kd[6 + c] = A[b2][c] - A[b0][c];
+            f.kd[9 + c] = Bm[b0][c];
+            f.kd[12 + c] = Bm[b1][c] - Bm[b0][c];
+            f.kd[15 + c] = Bm[b2][c] - Bm[b0][c];
         }
         for (int i = 0; i < 18; ++i) f.k[i] = float(f.kd[i]);
     } else {

@@ -189,9 +189,18 @@ def paper3(r):
                                    "raster.tile_samples=1"]),
               ("16 spp, 8x8x4", ["scene.spp=16", "raster.tile_width=8", "raster.tile_height=8",
                                   "raster.tile_samples=4"])]
+    # GPE with the default local descriptors (one per 8x8 block a triangle writes,
+    # with its expansion point) and with Paper III's screen form (one per tile).
     codecs = [("GPE", ["codec.name=gpe", "codec.placement=pre"]),
+              ("GPE, screen form", ["codec.name=gpe", "codec.placement=pre", "raster.descriptor_origin=screen"]),
               ("DO", ["codec.name=depth_offset", "codec.placement=pre"]),
               ("AHAM11+DO", ["codec.name=aham11_do", "codec.placement=post"])]
+    for s in P3_SCENES:  # queue every run first, so --jobs runs them side by side
+        for tn, t in setups:
+            spp = [x for x in t if x.startswith("scene.spp")]
+            r.submit(s, spp + [x for x in base if not x.startswith("scene.spp")])
+            for _, c in codecs:
+                r.submit(s, t + c)
     rows = []
     for s in P3_SCENES:
         for tn, t in setups:
