@@ -305,8 +305,7 @@ TileFunctions& CodecUnit::resident(uint32_t tile) {
     return *p;
 }
 
-void CodecUnit::merge_functions(uint32_t tile, const std::vector<StoredFunction>& fs, const uint8_t* written,
-                                const uint8_t* fn_of) {
+void CodecUnit::merge_function(uint32_t tile, const StoredFunction* f, const uint8_t* written) {
     TileFunctions& t = resident(tile);
     const uint32_t n = uint32_t(geo_.samples_per_tile());
     if (t.fns.size() >= 32) {
@@ -325,15 +324,18 @@ void CodecUnit::merge_functions(uint32_t tile, const std::vector<StoredFunction>
             if (t.index[i] < t.fns.size()) t.index[i] = remap[t.index[i]];
         t.fns.swap(kept);
     }
-    if (t.fns.size() + fs.size() >= kClearIndex - 1) {  // cannot index more (not reached with the compaction above)
+    if (t.fns.size() >= kClearIndex - 1) {  // cannot index more (not reached with the compaction above)
         t.fns.clear();
         for (uint32_t i = 0; i < n; ++i)
             if (t.index[i] != kClearIndex) t.index[i] = kNoFunction;
     }
-    const uint32_t base = uint32_t(t.fns.size());
-    t.fns.insert(t.fns.end(), fs.begin(), fs.end());
+    uint8_t k = kNoFunction;
+    if (f) {
+        t.fns.push_back(*f);
+        k = uint8_t(t.fns.size() - 1);
+    }
     for (uint32_t i = 0; i < n; ++i)
-        if (written[i]) t.index[i] = fs.empty() ? kNoFunction : uint8_t(base + fn_of[i]);
+        if (written[i]) t.index[i] = k;
 }
 
 bool CodecUnit::decode(uint32_t tile, const TileHeader& h, const uint8_t* lines, uint32_t* words) {

@@ -38,7 +38,7 @@ sc_time DepthUnit::line_access(tlm_utils::simple_initiator_socket<DepthUnit>& po
     return stochz::line_access(port, gp_, cmd, addr, data, at, timed_, name());
 }
 
-void DepthUnit::attach_codec(CodecUnit* codec) {
+void DepthUnit::attach_codec(CodecPort* codec) {
     codec_ = codec;
     if (codec_->needs_functions()) fns_ = std::make_unique<TileFunctions>();
     before_.resize(words_.size());
@@ -46,7 +46,7 @@ void DepthUnit::attach_codec(CodecUnit* codec) {
     fn_of_.resize(words_.size());
 }
 
-void DepthUnit::attach_post_function_codec(CodecUnit* codec) {
+void DepthUnit::attach_post_function_codec(CodecPort* codec) {
     post_fn_codec_ = codec;
     before_.resize(words_.size());
     written_mask_.resize(words_.size());
@@ -220,9 +220,22 @@ void DepthUnit::on_tile(TileTxn& t, sc_time& delay) {
                 const bool read = header_was_clear || need_read[i / kSamplesPerLine];
                 written_mask_[i] = read ? words_[i] != before_[i] : s.state.depth_write;
             }
-        if (t.shaded_words) tile_fns_.clear();
-        else tile_functions(s, geo_, cov.tile_x, cov.tile_y, written_mask_.data(), tile_fns_, fn_of_.data());
-        post_fn_codec_->merge_functions(t.tile_index, tile_fns_, written_mask_.data(), fn_of_.data());
+        if (t.shaded_words) {
+            post_fn_codec_->merge_function(t.tile_index, nullptr, written_mask_.data());
+        } else {
+            // One function per descriptor block the triangle wrote (one unless
+            // blocks are smaller than the tile), each owning its block's samples.
+            tile_functions(s, geo_, cov.tile_x, cov.tile_y, written_mask_.data(), tile_fns_, fn_of_.data());
+            if (tile_fns_.size() == 1) {
+                post_fn_codec_->merge_function(t.tile_index, &tile_fns_[0], written_mask_.data());
+            } else {
+                block_mask_.resize(n);
+                for (size_t j = 0; j < tile_fns_.size(); ++j) {
+                    for (uint32_t i = 0; i < n; ++i) block_mask_[i] = written_mask_[i] && fn_of_[i] == j;
+                    post_fn_codec_->merge_function(t.tile_index, &tile_fns_[j], block_mask_.data());
+                }
+            }
+        }
     }
     if (header != old_header) {
         // With a compressing codec the codec writes headers too (post-cache
