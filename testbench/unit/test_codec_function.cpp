@@ -683,7 +683,16 @@ TEST(FunctionCodecs, GpeModeCapacitiesMatchHandCounts) {
     EXPECT_EQ(gpe_capacity(256, 1, K::Defocus8, false, false, true), 1u);
     EXPECT_EQ(gpe_capacity(256, 1, K::Defocus8, true, false, true), 0u);
     EXPECT_EQ(gpe_capacity(64, 1, K::Translation, true, false, true), 1u);
+    //   motion+defocus, 8 lines, c = 1: 5: 6 + 3080 + 768 = 3854; 6: 6 + 3696 + 768 = 4470 > 4096 -> 5
+    //   64 samples, 1 line, vertex motion: c = 0: 6 + 446 (one function, no index bits) = 452 -> 1;
+    //     c = 1: 6 + 446 + 64 = 516 > 512 -> 0
+    //   64 samples, 2 lines, motion+defocus c = 1: 1: 6 + 616 + 64 = 686; 2: 6 + 1232 + 128 > 1024 -> 1
+    //   256 samples, 4 lines, defocus6 c = 1: 5: 6 + 1135 + 768 = 1909; 6: 6 + 1362 + 768 > 2048 -> 5
     EXPECT_EQ(gpe_capacity(256, 8, K::MotionDefocus, true, false, true), 5u);
+    EXPECT_EQ(gpe_capacity(64, 1, K::VertexMotion, false, false, true), 1u);
+    EXPECT_EQ(gpe_capacity(64, 1, K::VertexMotion, true, false, true), 0u);
+    EXPECT_EQ(gpe_capacity(64, 2, K::MotionDefocus, true, false, true), 1u);
+    EXPECT_EQ(gpe_capacity(256, 4, K::Defocus6, true, false, true), 5u);
     // Line counts: Paper III's 1, 2, 3, 4, 8, always fewer than RAW.
     EXPECT_TRUE(gpe_valid_lines(8, 16));
     EXPECT_FALSE(gpe_valid_lines(5, 16));
