@@ -138,7 +138,7 @@ def paper3(t):
     p3 = t["paper3"]
     print("### Paper III: GPE against RAW (one-line 4x4x1 tiles), DO and AHAM11, pre-cache\n")
     setups = [("4 spp, 16x16x1", 4), ("16 spp, 8x8x4", 16)]
-    codecs = ["GPE", "DO", "AHAM11+DO"]
+    codecs = ["GPE", "GPE screen", "DO", "AHAM11+DO"]
     rows = []
     for s in ["chess_motion.json", "spheres_motion.json", "camera_motion.json", "skinned_motion.json",
               "chess_defocus.json", "chess_motion_defocus.json"]:

@@ -55,7 +55,7 @@ Bytes encode_context(const Context& c) {
     const DepthGlobals& g = c.globals;
     e.f32(g.a); e.f32(g.b); e.f32(g.c0); e.f32(g.c1); e.f32(g.lens_x); e.f32(g.lens_y);
     e.f64(g.near_w);
-    e.u(g.grid8);
+    e.u(uint64_t(g.origin));  // 0 screen, 1 grid8, 2 local
     e.u(c.shaders.size());
     for (const ShaderState& s : c.shaders) {
         e.u(s.depth_output);
@@ -90,7 +90,9 @@ Context decode_context(const Bytes& b) {
     DepthGlobals& g = c.globals;
     g.a = d.f32(); g.b = d.f32(); g.c0 = d.f32(); g.c1 = d.f32(); g.lens_x = d.f32(); g.lens_y = d.f32();
     g.near_w = d.f64();
-    g.grid8 = d.u() != 0;
+    const uint64_t origin = d.u();
+    if (origin > uint64_t(DescriptorOrigin::Local)) throw capfmt::DecodeError("descriptor origin out of range");
+    g.origin = DescriptorOrigin(origin);
     const uint64_t n = d.u();
     if (n > (1u << 24)) throw capfmt::DecodeError("shader state count out of range");
     for (uint64_t i = 0; i < n; ++i) {

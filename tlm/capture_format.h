@@ -25,7 +25,7 @@
 namespace stochz::capfmt {
 
 constexpr char kMagic[8] = {'S', 'T', 'Z', 'C', 'A', 'P', '\r', '\n'};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;  // 2: depth functions carry their expansion point
 constexpr const char* kExtension = ".stzcap";
 
 using Bytes = std::vector<uint8_t>;
@@ -211,6 +211,12 @@ template <class V> void fields(V& v, DepthFunction& f, const char* p) {
     v.u(Cat{p, ".kind"}, f.kind);
     for (int i = 0; i < 18; ++i) v.f32(CatIdx{p, ".k", i}, f.k[i]);
     for (int i = 0; i < 18; ++i) v.f64(CatIdx{p, ".kd", i}, f.kd[i]);
+    v.f32(Cat{p, ".at.x"}, f.at.x);  // the expansion point (raster.descriptor_origin)
+    v.f32(Cat{p, ".at.y"}, f.at.y);
+    v.f32(Cat{p, ".at.t"}, f.at.t);
+    v.f32(Cat{p, ".at.u"}, f.at.u);
+    v.f32(Cat{p, ".at.v"}, f.at.v);
+    v.flag(Cat{p, ".motion_vectors"}, f.motion_vectors);
 }
 
 template <class V> void fields(V& v, DepthPlane& p, const char* pre) {
@@ -281,8 +287,6 @@ template <class V> void fields(V& v, StoredFunction& f, const std::string& pre) 
     v.u(Cat{pre.c_str(), ".kind"}, f.kind);
     fields(v, f.plane, (pre + ".plane").c_str());
     fields(v, f.fn, (pre + ".fn").c_str());
-    v.f32(Cat{pre.c_str(), ".origin_x"}, f.origin_x);
-    v.f32(Cat{pre.c_str(), ".origin_y"}, f.origin_y);
 }
 
 // A function codec's functions of one tile (n samples).

@@ -165,8 +165,13 @@ private:
     nlohmann::json survey_;
 };
 
-// The StoredFunction of a triangle's depth in tile (tx, ty), as the rasterizer
-// evaluates it (plane, or descriptor re-based per raster.descriptor_origin).
-StoredFunction stored_function(const TriangleSetup& s, const TileGeometry& geo, int tile_x, int tile_y);
+// The depth functions a triangle gives the samples of tile (tile_x, tile_y),
+// exactly as the rasterizer evaluates them (TriangleSetup::block_function):
+// one plane, one screen-form descriptor, or with raster.descriptor_origin =
+// grid8 / local one descriptor per 8x8 block of the tile holding a sample i
+// with want[i] (a tile of at most 8x8 pixels lies in one block). Clears `out`;
+// fn_of[i] = the index in `out` of sample i's function, for every i with want[i].
+void tile_functions(const TriangleSetup& s, const TileGeometry& geo, int tile_x, int tile_y, const uint8_t* want,
+                    std::vector<StoredFunction>& out, uint8_t* fn_of);
 
 }  // namespace stochz

@@ -11,6 +11,8 @@ zip:  # 16x16x1 tiles at 4 spp, 8x8x4 at 16 spp
   raster.tile_samples: [1, 4]
 cases:
   GPE: {codec.name: gpe, codec.placement: pre}
+  # Paper III's screen-form descriptors (one per tile; the default local form stores one per 8x8 block)
+  GPE screen: {codec.name: gpe, codec.placement: pre, raster.descriptor_origin: screen}
   DO: {codec.name: depth_offset, codec.placement: pre}
   AHAM11+DO: {codec.name: aham11_do, codec.placement: post}
 metrics:

@@ -8,6 +8,7 @@
 #include <benchmark/benchmark.h>
 
 #include <random>
+#include <string>
 
 #include "rtl_models/depth_test_core.h"
 #include "rtl_models/frontend_core.h"
@@ -65,10 +66,13 @@ PathFixture& pf() {
     return f;
 }
 
+// origin: where the descriptors are expanded (raster.descriptor_origin), the
+// benchmark's argument: 0 screen (Paper III), 1 grid8, 2 local (the default).
 // hull: raster.traversal=hull (the default: per-tile sample tables, made once
 // and kept as a frame keeps them); otherwise the brute reference traversal.
-void run_path(benchmark::State& state, int kind, bool hull = true) {
+void run_path(benchmark::State& state, int kind, DescriptorOrigin origin = DescriptorOrigin::Local, bool hull = true) {
     PathFixture& f = pf();
+    f.g.origin = origin;
     const bool defocus6 = kind == int(DepthFunctionKind::Defocus6);
     static SampleTables tables(f.pat, f.geo);
     TriangleSetup s;
@@ -95,28 +99,33 @@ void run_path(benchmark::State& state, int kind, bool hull = true) {
     }
     if (wrong_kind) state.SkipWithError("triangles took another path");
     state.SetItemsProcessed(int64_t(samples));
-    state.SetLabel(depth_function_name(DepthFunctionKind(kind)));
+    static const char* origins[] = {"screen", "grid8", "local"};
+    state.SetLabel(std::string(depth_function_name(DepthFunctionKind(kind))) +
+                   (kind ? std::string(" ") + origins[int(origin)] : std::string()));
 }
 }  // namespace
 
 static void BM_Path_Static(benchmark::State& s) { run_path(s, 0); }
-static void BM_Path_Translation(benchmark::State& s) { run_path(s, 1); }
-static void BM_Path_VertexMotion(benchmark::State& s) { run_path(s, 2); }
-static void BM_Path_Defocus8(benchmark::State& s) { run_path(s, 3); }
-static void BM_Path_Defocus6(benchmark::State& s) { run_path(s, 4); }
-static void BM_Path_MotionDefocus(benchmark::State& s) { run_path(s, 5); }
-static void BM_PathBrute_Static(benchmark::State& s) { run_path(s, 0, false); }
-static void BM_PathBrute_Translation(benchmark::State& s) { run_path(s, 1, false); }
-static void BM_PathBrute_VertexMotion(benchmark::State& s) { run_path(s, 2, false); }
-static void BM_PathBrute_Defocus8(benchmark::State& s) { run_path(s, 3, false); }
-static void BM_PathBrute_Defocus6(benchmark::State& s) { run_path(s, 4, false); }
-static void BM_PathBrute_MotionDefocus(benchmark::State& s) { run_path(s, 5, false); }
+static void BM_Path_Translation(benchmark::State& s) { run_path(s, 1, DescriptorOrigin(s.range(0))); }
+static void BM_Path_VertexMotion(benchmark::State& s) { run_path(s, 2, DescriptorOrigin(s.range(0))); }
+static void BM_Path_Defocus8(benchmark::State& s) { run_path(s, 3, DescriptorOrigin(s.range(0))); }
+static void BM_Path_Defocus6(benchmark::State& s) { run_path(s, 4, DescriptorOrigin(s.range(0))); }
+static void BM_Path_MotionDefocus(benchmark::State& s) { run_path(s, 5, DescriptorOrigin(s.range(0))); }
+// Each 5D path with Paper III's screen descriptors (/origin:0) and the local
+// ones (/origin:2); compare side by side, interleaved:
+//   stochz_bench --benchmark_filter=Path --benchmark_repetitions=5 --benchmark_enable_random_interleaving=true
+static void BM_PathBrute_Static(benchmark::State& s) { run_path(s, 0, DescriptorOrigin::Local, false); }
+static void BM_PathBrute_Translation(benchmark::State& s) { run_path(s, 1, DescriptorOrigin::Local, false); }
+static void BM_PathBrute_VertexMotion(benchmark::State& s) { run_path(s, 2, DescriptorOrigin::Local, false); }
+static void BM_PathBrute_Defocus8(benchmark::State& s) { run_path(s, 3, DescriptorOrigin::Local, false); }
+static void BM_PathBrute_Defocus6(benchmark::State& s) { run_path(s, 4, DescriptorOrigin::Local, false); }
+static void BM_PathBrute_MotionDefocus(benchmark::State& s) { run_path(s, 5, DescriptorOrigin::Local, false); }
 BENCHMARK(BM_Path_Static)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Path_Translation)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Path_VertexMotion)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Path_Defocus8)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Path_Defocus6)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Path_MotionDefocus)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Path_Translation)->ArgName("origin")->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Path_VertexMotion)->ArgName("origin")->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Path_Defocus8)->ArgName("origin")->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Path_Defocus6)->ArgName("origin")->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Path_MotionDefocus)->ArgName("origin")->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PathBrute_Static)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PathBrute_Translation)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PathBrute_VertexMotion)->Unit(benchmark::kMillisecond);
