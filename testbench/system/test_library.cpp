@@ -257,7 +257,9 @@ TEST_P(LibraryMode, FrameSequenceGivesTheHashesOfSeparateRuns) {
         EXPECT_EQ(f.hash, cli_hash[k]) << "frame " << k;
         EXPECT_EQ(f.stats_flat["raster.tiles_hash"].get<std::string>(), cli_tiles[k]) << "frame " << k;
         EXPECT_GT(f.simulated_ns, 0.0);
-        if (k) EXPECT_EQ(f.start_ns, gpu.frames()[k - 1].end_ns) << "back to back";
+        if (k) {
+            EXPECT_EQ(f.start_ns, gpu.frames()[k - 1].end_ns) << "back to back";
+        }
         EXPECT_EQ(f.stats_flat["frame.index"].get<size_t>(), k);
     }
     std::filesystem::remove_all(dir);

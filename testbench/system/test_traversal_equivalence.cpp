@@ -64,8 +64,9 @@ void expect_same(const std::string& scene, const std::string& sets) {
     EXPECT_GT(compared, 100);
     // The hull traversal must have done less per-sample work on a 5D frame.
     const uint64_t ta = a.stats["raster"]["coverage_tests"], tb = b.stats["raster"]["coverage_tests"];
-    if (a.stats["scene"]["effects"]["motion"] == true || a.stats["scene"]["effects"]["defocus"] == true)
+    if (a.stats["scene"]["effects"]["motion"] == true || a.stats["scene"]["effects"]["defocus"] == true) {
         EXPECT_LT(tb, ta) << scene << " " << sets;
+    }
     std::filesystem::remove_all(da);
     std::filesystem::remove_all(db);
 }
