@@ -59,8 +59,11 @@ void expect_same(const std::string& scene, const std::string& sets) {
         EXPECT_EQ(v, fb[k]) << scene << " " << sets << ": " << k;
         ++compared;
     }
-    for (const auto& [k, v] : fb)
-        if (!is_traversal_own(k)) EXPECT_TRUE(fa.count(k)) << scene << " " << sets << ": " << k << " only with hull";
+    for (const auto& [k, v] : fb) {
+        if (!is_traversal_own(k)) {
+            EXPECT_TRUE(fa.count(k)) << scene << " " << sets << ": " << k << " only with hull";
+        }
+    }
     EXPECT_GT(compared, 100);
     // The hull traversal must have done less per-sample work on a 5D frame.
     const uint64_t ta = a.stats["raster"]["coverage_tests"], tb = b.stats["raster"]["coverage_tests"];
