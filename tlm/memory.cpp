@@ -235,13 +235,7 @@ uint64_t MemoryBus::total_bytes() const {
 }
 
 void MemoryBus::report(nlohmann::json& st) const {
-    st["memory.bytes.depth_read"] = bytes(Stream::Depth, false);
-    st["memory.bytes.depth_write"] = bytes(Stream::Depth, true);
-    st["memory.bytes.hiz_read"] = bytes(Stream::Hiz, false);
-    st["memory.bytes.hiz_write"] = bytes(Stream::Hiz, true);
-    st["memory.bytes.tile_table_read"] = bytes(Stream::TileTable, false);
-    st["memory.bytes.tile_table_write"] = bytes(Stream::TileTable, true);
-    st["memory.bytes.total"] = total_bytes();
+    report_stream_bytes(st, bytes_);
     st["memory.transactions"] = transactions_;
     st["memory.bus_busy_ns"] = busy_time().to_seconds() * 1e9;
     timing_.report(st);  // per-stream latency histograms (log2 ns buckets), bandwidth over simulated time

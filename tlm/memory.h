@@ -131,7 +131,7 @@ private:
     sc_time slot_;
     bool timed_;
     SlotCalendar calendar_;
-    std::array<std::array<uint64_t, 2>, kStreams> bytes_{};
+    StreamBytes bytes_{};
     uint64_t transactions_ = 0;
     BusTimingStats timing_;
     int trace_ = -1;

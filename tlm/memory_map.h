@@ -4,7 +4,9 @@
 //   tile table   [tile_table_base, +tile_count * 4)       header i (rtl_models/tile_table.h)
 // Each region starts on a 4 kB boundary. The bus counts bytes per stream by region.
 #pragma once
+#include <array>
 #include <cstdint>
+#include <string>
 
 #include "rtl_models/raster_core.h"
 
@@ -14,6 +16,22 @@ enum class Stream : uint8_t { Depth = 0, Hiz = 1, TileTable = 2 };
 constexpr int kStreams = 3;
 inline const char* stream_name(Stream s) {
     return s == Stream::Depth ? "depth" : s == Stream::Hiz ? "hiz" : "tile_table";
+}
+
+// Bytes moved per stream, [stream][0 = read, 1 = write]: counted by the built-in bus
+// and by a pipeline's memory port alike.
+using StreamBytes = std::array<std::array<uint64_t, 2>, kStreams>;
+
+// The memory.bytes.* keys of stats.json (CONTRACT.md), from either counter.
+template <class Json>
+void report_stream_bytes(Json& st, const StreamBytes& b) {
+    uint64_t total = 0;
+    for (int s = 0; s < kStreams; ++s) {
+        st[std::string("memory.bytes.") + stream_name(Stream(s)) + "_read"] = b[size_t(s)][0];
+        st[std::string("memory.bytes.") + stream_name(Stream(s)) + "_write"] = b[size_t(s)][1];
+        total += b[size_t(s)][0] + b[size_t(s)][1];
+    }
+    st["memory.bytes.total"] = total;
 }
 
 constexpr uint32_t kHizEntryBytes = 8;

@@ -273,15 +273,7 @@ void MemoryPort::free(tlm::tlm_generic_payload* gp) {
 }
 
 void MemoryPort::report(nlohmann::json& st) const {
-    st["memory.bytes.depth_read"] = bytes(Stream::Depth, false);
-    st["memory.bytes.depth_write"] = bytes(Stream::Depth, true);
-    st["memory.bytes.hiz_read"] = bytes(Stream::Hiz, false);
-    st["memory.bytes.hiz_write"] = bytes(Stream::Hiz, true);
-    st["memory.bytes.tile_table_read"] = bytes(Stream::TileTable, false);
-    st["memory.bytes.tile_table_write"] = bytes(Stream::TileTable, true);
-    uint64_t t = 0;
-    for (const auto& s : bytes_) t += s[0] + s[1];
-    st["memory.bytes.total"] = t;
+    report_stream_bytes(st, bytes_);
     st["memory.transactions"] = transactions_;
 }
 

@@ -115,7 +115,7 @@ private:
     size_t out_count_ = 0;     // sent, not yet responded
     sc_core::sc_event pick_ev_;
     tlm_utils::peq_with_cb_and_phase<MemoryPort> out_peq_;
-    std::array<std::array<uint64_t, 2>, kStreams> bytes_{};
+    StreamBytes bytes_{};
     uint64_t transactions_ = 0, responses_ = 0;
 };
 
